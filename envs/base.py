@@ -1,0 +1,241 @@
+"""`SawyerEnv`: the step pipeline, observation and reset shared by every Meta-World task (spec 1.4-1.7).
+
+A task module subclasses `SawyerEnv` and provides its scene (`scene_spec`), its task-vector ranges,
+where its objects go for a task vector (`layout`), what it observes of them (`object_pose`) and its
+reward (`reward`). Everything here is a pure function of arrays: `reset` and `step` jit and vmap.
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import Any, ClassVar
+
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+from mujoco import mjx
+
+from envs import scene
+from envs.core import ACTION_SIZE, EPISODE_LENGTH, OBS_SIZE, State, Task, sanitize_action
+
+ACTION_SCALE = 0.01  # m of mocap motion per unit action
+MOCAP_LOW = np.array([-0.5, 0.40, 0.05])
+MOCAP_HIGH = np.array([0.5, 1.0, 0.5])
+HAND_OBS_LOW = np.array([-0.525, 0.348, -0.0525])
+HAND_OBS_HIGH = np.array([0.525, 1.025, 0.7])
+FRAME_SIZE = 18  # hand (3) + gripper (1) + object 1 pos/quat (7) + object 2 slots (7, zeros here)
+
+
+def scipy_quat_from_matrix(mat: jax.Array) -> jax.Array:
+    """Rotation matrix (3, 3) -> quaternion (x, y, z, w) exactly as `scipy Rotation.from_matrix().as_quat()`.
+
+    scipy picks the largest of (m00, m11, m22, trace) and builds that component first, so the dominant
+    component comes out positive (Shepperd's method); Meta-World observes this convention for most tasks.
+    """
+    trace = mat[0, 0] + mat[1, 1] + mat[2, 2]
+    decision = jnp.array([mat[0, 0], mat[1, 1], mat[2, 2], trace])
+    choice = jnp.argmax(decision)
+
+    def from_diagonal(i):
+        j, k = (i + 1) % 3, (i + 2) % 3
+        q = jnp.zeros(4)
+        q = q.at[i].set(1.0 - decision[3] + 2.0 * mat[i, i])
+        q = q.at[j].set(mat[j, i] + mat[i, j])
+        q = q.at[k].set(mat[k, i] + mat[i, k])
+        return q.at[3].set(mat[k, j] - mat[j, k])
+
+    from_trace = jnp.array([mat[2, 1] - mat[1, 2], mat[0, 2] - mat[2, 0], mat[1, 0] - mat[0, 1], 1.0 + trace])
+    candidates = jnp.stack([from_diagonal(0), from_diagonal(1), from_diagonal(2), from_trace])
+    q = candidates[choice]
+    return q / jnp.linalg.norm(q)
+
+
+class SawyerEnv:
+    """One Meta-World v3 task family on MJX.
+
+    Class attributes a task sets:
+      name: Meta-World name, e.g. "push-v3".
+      rand_low, rand_high: bounds of `_random_reset_space` (3 or 6 entries), metres.
+      goal_low, goal_high: `goal_space` bounds (clip obs[36:39] when the goal is observable).
+      hand_init_pos: (3,) settle target of the hand.
+      min_object_goal_xy: Meta-World's rejection threshold between rand[0:2] and rand[3:5] (0: none).
+    """
+
+    name: ClassVar[str]
+    rand_low: ClassVar[tuple[float, ...]]
+    rand_high: ClassVar[tuple[float, ...]]
+    goal_low: ClassVar[tuple[float, float, float]]
+    goal_high: ClassVar[tuple[float, float, float]]
+    hand_init_pos: ClassVar[tuple[float, float, float]] = (0.0, 0.6, 0.2)
+    min_object_goal_xy: ClassVar[float] = 0.0
+
+    observation_size = OBS_SIZE
+    action_size = ACTION_SIZE
+    episode_length = EPISODE_LENGTH
+
+    def __init__(self) -> None:
+        self.mj_model: mujoco.MjModel = scene.build_model(self.scene_spec())
+        self.mjx_model = mjx.put_model(self.mj_model)
+        self.settled = scene.settle(self.mj_model, self.hand_init_pos, self.fixture_defaults())
+        ids = self.mj_model
+        self._hand = ids.body("hand").id
+        self._left_pad, self._right_pad = ids.body("leftpad").id, ids.body("rightpad").id
+        self._left_claw, self._right_claw = ids.body("leftclaw").id, ids.body("rightclaw").id
+        self._ee_sites = jnp.array([ids.site("rightEndEffector").id, ids.site("leftEndEffector").id])
+        self._data0 = mjx.make_data(self.mjx_model)
+
+    @staticmethod
+    def object_goal_xy(rand_vec):
+        """The two xy points Meta-World's reset keeps `min_object_goal_xy` apart (np or jnp arrays)."""
+        return rand_vec[0:2], rand_vec[3:5]
+
+    # ----------------------------------------------------------------------------- task interface
+    def scene_spec(self) -> scene.SceneSpec:
+        """The task's bodies and contact pairs."""
+        raise NotImplementedError
+
+    def fixture_defaults(self) -> dict[str, np.ndarray]:
+        """Mocap fixture body name -> its MJCF default position (used during the settle)."""
+        return {}
+
+    def layout(self, rand_vec: jax.Array, settled_qpos: jax.Array) -> tuple[jax.Array, dict[str, jax.Array], dict[str, jax.Array]]:
+        """Places the task's objects for a task vector (the task part of `reset_model`).
+
+        Args:
+          rand_vec: (k,) the task vector (k = len(rand_low)).
+          settled_qpos: (nq,) qpos after the settle.
+        Returns:
+          qpos (nq,), fixture positions {mocap body name: (3,)}, episode constants (at least
+          `target_pos` (3,) and `obj_init_pos` (3,)).
+        """
+        raise NotImplementedError
+
+    def object_pose(self, data: mjx.Data) -> tuple[jax.Array, jax.Array]:
+        """obs[4:7] and obs[7:11]: the observed object point (3,) and its quaternion (4,)."""
+        raise NotImplementedError
+
+    def reward(self, obs: jax.Array, action: jax.Array, live: dict[str, jax.Array], episode: dict[str, jax.Array]) -> tuple[jax.Array, jax.Array]:
+        """Meta-World reward v2 and success for one step.
+
+        Args:
+          obs: (39,) clipped observation of this step.
+          action: (4,) sanitised action.
+          live: simulator quantities after the step: `tcp`, `left_pad`, `right_pad` (3,), `qpos` (nq,),
+            plus task-specific entries from `live_extra`.
+          episode: constants fixed at reset (`target_pos`, `obj_init_pos`, `init_tcp`, ...).
+        Returns:
+          reward () in [0, 10], success () in {0, 1}.
+        """
+        raise NotImplementedError
+
+    def live_extra(self, data: mjx.Data) -> dict[str, jax.Array]:
+        """Task-specific live quantities the reward reads (default none)."""
+        return {}
+
+    # ----------------------------------------------------------------------------- shared pipeline
+    @property
+    def rand_size(self) -> int:
+        return len(self.rand_low)
+
+    def live(self, data: mjx.Data) -> dict[str, jax.Array]:
+        tcp = jnp.mean(data.site_xpos[self._ee_sites], axis=0)
+        return {
+            "tcp": tcp,
+            "left_pad": data.xpos[self._left_pad],
+            "right_pad": data.xpos[self._right_pad],
+            "qpos": data.qpos,
+            **self.live_extra(data),
+        }
+
+    def frame(self, data: mjx.Data) -> jax.Array:
+        """The unclipped current 18-d frame: hand pos, gripper opening, object pos/quat, zero padding."""
+        finger_gap = jnp.linalg.norm(data.xpos[self._right_claw] - data.xpos[self._left_claw])
+        gripper = jnp.clip(finger_gap / 0.1, 0.0, 1.0)
+        obj_pos, obj_quat = self.object_pose(data)
+        return jnp.concatenate([data.xpos[self._hand], gripper[None], obj_pos, obj_quat, jnp.zeros(7)])
+
+    def goal_obs(self, episode: dict[str, jax.Array], goal_observable: jax.Array) -> jax.Array:
+        return jnp.where(goal_observable, episode["target_pos"], 0.0)
+
+    def clip_obs(self, obs: jax.Array, goal_observable: jax.Array) -> jax.Array:
+        """Clips to Meta-World's observation space (hand box, gripper [-1, 1], goal space or zeros)."""
+        inf = np.full(7, np.inf)
+        frame_low = np.concatenate([HAND_OBS_LOW, [-1.0], -inf, -inf])
+        frame_high = np.concatenate([HAND_OBS_HIGH, [1.0], inf, inf])
+        low = jnp.concatenate([frame_low, frame_low, jnp.where(goal_observable, jnp.array(self.goal_low), 0.0)])
+        high = jnp.concatenate([frame_high, frame_high, jnp.where(goal_observable, jnp.array(self.goal_high), 0.0)])
+        return jnp.clip(obs, low, high)
+
+    def reset(self, rng: jax.Array, task: Task) -> State:
+        """Resets to the task's initial state (the settled robot, objects placed from `task.rand_vec`).
+
+        `rng` is unused (Meta-World's reset is a deterministic function of the task vector); it is kept
+        for the Brax/Playground signature.
+        """
+        del rng
+        rand_vec = task.rand_vec[: self.rand_size]
+        qpos, fixtures, episode = self.layout(rand_vec, jnp.asarray(self.settled.qpos))
+        model = self.mj_model
+        mocap_pos = jnp.zeros((model.nmocap, 3)).at[model.body("mocap").mocapid[0]].set(jnp.asarray(self.hand_init_pos))
+        for body, pos in fixtures.items():
+            mocap_pos = mocap_pos.at[model.body(body).mocapid[0]].set(pos)
+        mocap_quat = jnp.tile(jnp.array([1.0, 0.0, 0.0, 0.0]), (model.nmocap, 1))
+        mocap_quat = mocap_quat.at[model.body("mocap").mocapid[0]].set(jnp.asarray(scene.MOCAP_QUAT))
+        qvel = jnp.zeros(model.nv).at[: 9].set(jnp.asarray(self.settled.qvel[:9]))
+        data = self._data0.replace(qpos=qpos, qvel=qvel, mocap_pos=mocap_pos, mocap_quat=mocap_quat)
+        data = mjx.forward(self.mjx_model, data)
+        episode = {
+            "init_tcp": jnp.asarray(self.settled.tcp),
+            "hand_init_pos": jnp.asarray(self.hand_init_pos),
+            **episode,
+        }
+        frame = self.frame(data)
+        obs = jnp.concatenate([frame, frame, self.goal_obs(episode, task.goal_observable)])
+        zero = jnp.zeros(())
+        info = {
+            "success": zero,
+            "truncation": zero,
+            "steps": jnp.zeros((), jnp.int32),
+            "prev_frame": frame,
+            "episode": episode,
+            "task": task,
+        }
+        return State(data=data, obs=obs, reward=zero, done=zero, metrics={"success": zero, "reward": zero}, info=info)
+
+    def step(self, state: State, action: jax.Array) -> State:
+        """One Meta-World step: mocap increment, 5 physics substeps, observation, reward (spec 1.4)."""
+        action = sanitize_action(action)
+        data = state.data
+        mocap = self.mj_model.body("mocap").mocapid[0]
+        target = jnp.clip(data.mocap_pos[mocap] + action[:3] * ACTION_SCALE, MOCAP_LOW, MOCAP_HIGH)
+        data = data.replace(mocap_pos=data.mocap_pos.at[mocap].set(target), ctrl=jnp.array([action[3], -action[3]]))
+        data = jax.lax.fori_loop(0, scene.FRAME_SKIP, lambda _, d: mjx.step(self.mjx_model, d), data)
+        data = mjx.kinematics(self.mjx_model, data)
+        task, episode = state.info["task"], state.info["episode"]
+        frame = self.frame(data)
+        obs = jnp.concatenate([frame, state.info["prev_frame"], self.goal_obs(episode, task.goal_observable)])
+        obs = self.clip_obs(obs, task.goal_observable)
+        reward, success = self.reward(obs, action, self.live(data), episode)
+        steps = state.info["steps"] + 1
+        truncation = (steps >= EPISODE_LENGTH).astype(jnp.float32)
+        info = {**state.info, "success": success, "truncation": truncation, "steps": steps, "prev_frame": frame}
+        return State(
+            data=data,
+            obs=obs,
+            reward=reward,
+            done=truncation,
+            metrics={"success": success, "reward": reward},
+            info=info,
+        )
+
+    @functools.cached_property
+    def jit_reset(self):
+        return jax.jit(self.reset)
+
+    @functools.cached_property
+    def jit_step(self):
+        return jax.jit(self.step)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.name!r})"

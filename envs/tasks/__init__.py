@@ -1,0 +1,1 @@
+"""One module per Meta-World v3 task family."""

@@ -1,0 +1,21 @@
+"""MJCF of the free cylinder that reach, push and pick-place share (spec 2.1-2.3)."""
+
+from envs import scene
+
+# Free cylinder (r 2 cm, half-height 2 cm, 0.75 kg). `objGeom` (a cylinder) touches the table through a
+# plane-cylinder pair. MJX has no box-cylinder collision, and a box-mesh (prism) pair costs 4x a whole
+# contact-free step, so the fingers touch `objSide`, a capsule of the same radius whose straight part is
+# exactly the cylinder's side: side contacts are exact, a finger pressing on the top meets the cap 2 cm
+# above the flat top.
+CYLINDER_ASSETS = ""
+CYLINDER_BODY = """
+    <body name="obj" pos="0 0.6 0.02">
+      <freejoint name="objjoint"/>
+      <inertial pos="0 0 0" mass="0.75" diaginertia="8.80012e-04 8.80012e-04 8.80012e-04"/>
+      <geom name="objGeom" type="cylinder" size="0.02 0.02" rgba="1 0 0 1" contype="0" conaffinity="0"
+            friction="1 0.1 0.002" solref="0.01 1" solimp="0.99 0.99 0.01"/>
+      <geom name="objSide" type="capsule" size="0.02 0.02" rgba="1 0 0 0" contype="0" conaffinity="0"
+            friction="1 0.1 0.002" solref="0.01 1" solimp="0.99 0.99 0.01"/>
+    </body>
+"""
+CYLINDER_PAIRS = (("table_top", "objGeom"),) + scene.finger_pairs("objSide")

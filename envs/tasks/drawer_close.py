@@ -1,0 +1,73 @@
+"""drawer-close-v3 (spec 2.6): push the pulled-out drawer shut (handle point within 6.5 cm of closed)."""
+
+import jax.numpy as jnp
+
+from envs import rewards, scene
+from envs.base import SawyerEnv
+
+DRAWER_QPOS = 9  # the drawer's slide along y (0 closed, -0.16 fully open)
+DRAWER_DEFAULT = (0.0, 0.9, 0.0)
+TARGET_RADIUS = 0.05  # the base class's; drawer-close's own 0.04 is unused by Meta-World
+
+# The drawer case (`drawer`) is a mocap fixture placed per task. The fingers touch the drawer's front
+# panel and the handle bar; the case, the drawer's other panels and the handle posts are visual (the
+# slide's limits keep the drawer in its case).
+DRAWER_BODIES = """
+    <body name="drawer" mocap="true" pos="0 0.9 0">
+      <body name="drawercase_link" pos="0 0 0.084">
+        <geom type="box" pos="0 0 0.076" size="0.102 0.1 0.008" rgba="0.4 0.3 0.2 1" contype="0" conaffinity="0"/>
+        <geom type="box" pos="-0.11 0 0" size="0.008 0.1 0.084" rgba="0.4 0.3 0.2 1" contype="0" conaffinity="0"/>
+        <geom type="box" pos="0.11 0 0" size="0.008 0.1 0.084" rgba="0.4 0.3 0.2 1" contype="0" conaffinity="0"/>
+        <body name="drawer_link" pos="0 -0.01 0.006">
+          <inertial pos="0 -0.061579 -0.002105" quat="0.505507 0.494411 -0.494431 0.505528" mass="0.38"
+                    diaginertia="0.00392953 0.00274959 0.00170839"/>
+          <joint name="goal_slidey" type="slide" axis="0 1 0" range="-0.16 0" damping="2" armature="0.001"/>
+          <geom name="drawer_front" type="box" pos="0 -0.082 0.008" size="0.1 0.008 0.052" rgba="0.6 0.4 0.2 1"
+                contype="0" conaffinity="0"/>
+          <geom name="drawer_handle" type="capsule" pos="0 -0.15 0" quat="0.707107 0 0.707107 0" size="0.009 0.05"
+                rgba="0.2 0.2 0.2 1" contype="0" conaffinity="0"/>
+        </body>
+      </body>
+    </body>
+"""
+
+
+class DrawerCloseV3(SawyerEnv):
+    name = "drawer-close-v3"
+    rand_low = (-0.1, 0.9, 0.0)
+    rand_high = (0.1, 0.9, 0.0)
+    goal_low = (-0.5, 0.40, 0.05)  # Meta-World's goal_space is the hand box
+    goal_high = (0.5, 1.0, 0.5)
+
+    def scene_spec(self):
+        return scene.SceneSpec(
+            name=self.name, bodies=DRAWER_BODIES, pairs=scene.finger_pairs("drawer_front", "drawer_handle")
+        )
+
+    def fixture_defaults(self):
+        return {"drawer": DRAWER_DEFAULT}
+
+    def layout(self, rand_vec, settled_qpos):
+        qpos = settled_qpos.at[DRAWER_QPOS].set(-0.15)  # pulled out
+        drawer_link = rand_vec + jnp.array([0.0, -0.01, 0.09])
+        obj_init = drawer_link + jnp.array([0.0, -0.16 - 0.15, 0.05])  # the observed point at q = -0.15
+        episode = {"target_pos": rand_vec + jnp.array([0.0, -0.16, 0.09]), "obj_init_pos": obj_init}
+        return qpos, {"drawer": rand_vec}, episode
+
+    def object_pose(self, data):
+        return data.xpos[self.mj_model.body("drawer_link").id] + jnp.array([0.0, -0.16, 0.05]), jnp.zeros(4)
+
+    def reward(self, obs, action, live, episode):
+        obj, tcp, target, obj_init = obs[4:7], live["tcp"], episode["target_pos"], episode["obj_init_pos"]
+        target_to_obj = jnp.linalg.norm(obj - target)
+        target_to_obj_init = jnp.linalg.norm(obj_init - target)
+        in_place = rewards.tolerance(target_to_obj, (0.0, TARGET_RADIUS), jnp.abs(target_to_obj_init - TARGET_RADIUS))
+        reach_radius = 0.005
+        tcp_to_obj_init = jnp.linalg.norm(obj_init - episode["init_tcp"])
+        reach = rewards.tolerance(
+            jnp.linalg.norm(obj - tcp), (0.0, reach_radius), jnp.abs(tcp_to_obj_init - reach_radius), sigmoid="gaussian"
+        )
+        reach = rewards.hamacher_product(reach, jnp.clip(action[3], 0.0, 1.0))
+        closed = target_to_obj <= TARGET_RADIUS + 0.015
+        reward = 10.0 * jnp.where(closed, 1.0, rewards.hamacher_product(reach, in_place))
+        return reward, closed.astype(jnp.float32)

@@ -1,0 +1,52 @@
+"""push-v3 (spec 2.2): push the cylinder across the table to a goal within 5 cm."""
+
+import jax.numpy as jnp
+
+from envs import rewards, scene
+from envs.base import SawyerEnv, scipy_quat_from_matrix
+from envs.tasks import _objects
+
+OBJ_QPOS = 9  # start of the cylinder's free joint
+
+
+class PushV3(SawyerEnv):
+    name = "push-v3"
+    rand_low = (-0.1, 0.6, 0.02, -0.1, 0.8, 0.01)
+    rand_high = (0.1, 0.7, 0.02, 0.1, 0.9, 0.02)
+    goal_low = (-0.1, 0.8, 0.01)
+    goal_high = (0.1, 0.9, 0.02)
+    min_object_goal_xy = 0.15
+
+    def scene_spec(self):
+        return scene.SceneSpec(
+            name=self.name,
+            bodies=_objects.CYLINDER_BODY,
+            pairs=_objects.CYLINDER_PAIRS,
+            assets=_objects.CYLINDER_ASSETS,
+        )
+
+    def layout(self, rand_vec, settled_qpos):
+        z_rest = settled_qpos[OBJ_QPOS + 2]  # the cylinder sinks ~0.6 mm into the table while settling
+        obj_init = jnp.array([rand_vec[0], rand_vec[1], z_rest])
+        target = jnp.array([rand_vec[3], rand_vec[4], z_rest])
+        qpos = settled_qpos.at[OBJ_QPOS : OBJ_QPOS + 3].set(obj_init)
+        return qpos, {}, {"target_pos": target, "obj_init_pos": obj_init}
+
+    def object_pose(self, data):
+        body, geom = self.mj_model.body("obj").id, self.mj_model.geom("objGeom").id
+        return data.xpos[body], scipy_quat_from_matrix(data.geom_xmat[geom])
+
+    def reward(self, obs, action, live, episode):
+        obj, tcp, target = obs[4:7], live["tcp"], episode["target_pos"]
+        obj_init = episode["obj_init_pos"]
+        obj_to_target = jnp.linalg.norm(obj - target)
+        in_place = rewards.tolerance(obj_to_target, (0.0, 0.05), jnp.linalg.norm(obj_init - target))
+        grasp = rewards.gripper_caging(
+            action, obj, obj_init, tcp, episode["init_tcp"], live["left_pad"], live["right_pad"],
+            obj_radius=0.015, pad_success_thresh=0.05, object_reach_radius=0.01, xz_thresh=0.005,
+        )
+        near = (jnp.linalg.norm(obj - tcp) < 0.02) & (obs[3] > 0)
+        # Meta-World adds the running reward to itself: 2g + (2g + 1 + 5 ip).
+        reward = jnp.where(near, 4.0 * grasp + 1.0 + 5.0 * in_place, 2.0 * grasp)
+        reward = jnp.where(obj_to_target < 0.05, 10.0, reward)
+        return reward, (obj_to_target <= 0.05).astype(jnp.float32)

@@ -1,0 +1,63 @@
+"""sweep-into-v3 (spec 2.12): sweep the cube into the hole of the table (xy within 5 cm of its centre)."""
+
+import jax.numpy as jnp
+import numpy as np
+
+from envs import rewards, scene
+from envs.base import SawyerEnv, scipy_quat_from_matrix
+
+OBJ_QPOS = 9  # start of the cube's free joint
+HOLE_CENTRE = (0.0, 0.84, 0.02)
+
+CUBE_BODY = """
+    <body name="obj" pos="0 0.6 0.02">
+      <freejoint name="objjoint"/>
+      <inertial pos="0 0 0" mass="0.01" diaginertia="100000 100000 100000"/>
+      <geom name="objGeom" type="box" size="0.02 0.02 0.02" rgba="0 0 1 1" contype="0" conaffinity="0"
+            friction="1 0.1 0.002" solref="0.01 1" solimp="0.99 0.99 0.01"/>
+    </body>
+    <site name="goal" pos="0 0.84 0.02" size="0.02" rgba="0 0 0.8 1"/>
+"""
+TABLE_PIECES = ("slab_front", "slab_left", "slab_right", "slab_back", "hole_floor")
+
+
+class SweepIntoV3(SawyerEnv):
+    name = "sweep-into-v3"
+    rand_low = (-0.1, 0.6, 0.02, -0.001, 0.8399, 0.0199)
+    rand_high = (0.1, 0.7, 0.02, 0.001, 0.8401, 0.0201)
+    goal_low = (-0.001, 0.8399, 0.0199)
+    goal_high = (0.001, 0.8401, 0.0201)
+    # Meta-World redraws while the cube is within 15 cm (xy) of the fixed hole centre.
+    min_object_goal_xy = 0.15
+
+    @staticmethod
+    def object_goal_xy(rand_vec):
+        return rand_vec[0:2], np.asarray(HOLE_CENTRE[:2])
+
+    def scene_spec(self):
+        pairs = tuple((piece, "objGeom") for piece in TABLE_PIECES) + scene.finger_pairs("objGeom")
+        return scene.SceneSpec(name=self.name, bodies=CUBE_BODY, pairs=pairs, table="hole")
+
+    def layout(self, rand_vec, settled_qpos):
+        # The cube settles from its MJCF pose (z 0.02, inside the 5 cm slab) up onto the surface.
+        z_rest = settled_qpos[OBJ_QPOS + 2]
+        obj_init = jnp.array([rand_vec[0], rand_vec[1], z_rest])
+        qpos = settled_qpos.at[OBJ_QPOS : OBJ_QPOS + 3].set(obj_init)
+        return qpos, {}, {"target_pos": jnp.array(HOLE_CENTRE), "obj_init_pos": obj_init}
+
+    def object_pose(self, data):
+        body, geom = self.mj_model.body("obj").id, self.mj_model.geom("objGeom").id
+        return data.xpos[body], scipy_quat_from_matrix(data.geom_xmat[geom])
+
+    def reward(self, obs, action, live, episode):
+        obj, tcp, obj_init = obs[4:7], live["tcp"], episode["obj_init_pos"]
+        target = jnp.array([HOLE_CENTRE[0], HOLE_CENTRE[1], obj[2]])  # xy distance only
+        obj_to_target = jnp.linalg.norm(obj - target)
+        in_place = rewards.tolerance(obj_to_target, (0.0, 0.05), jnp.linalg.norm(obj_init - target))
+        grasp = rewards.gripper_caging_sweep(
+            obj, obj_init, tcp, episode["init_tcp"], live["left_pad"], live["right_pad"],
+            obj_radius=0.02, grip_band=0.005, xz_thresh=0.01,
+        )
+        reward = 2.0 * grasp + 6.0 * rewards.hamacher_product(grasp, in_place)
+        reward = jnp.where(obj_to_target < 0.05, 10.0, reward)
+        return reward, (obj_to_target <= 0.05).astype(jnp.float32)

@@ -1,0 +1,226 @@
+"""MAML with PPO inner and outer updates, fully on device.
+
+One meta-iteration (`MetaLearner.meta_iteration`, a single jitted function):
+
+  1. sample `meta_batch_size` train tasks per family from the TaskSet (family-major),
+  2. roll out `episodes_per_task` episodes per task with theta (pre-adaptation),
+  3. per task: linear-baseline GAE, then `adapt_steps * ppo_epochs` differentiable SGD steps on the
+     inner surrogate -> phi_i(theta),
+  4. roll out fresh episodes of the same tasks with each phi_i (post-adaptation),
+  5. `outer_epochs` Adam steps on the PPO surrogate of the post-adaptation data, differentiated
+     w.r.t. theta through the inner updates (full second order unless estimator="first_order").
+
+All inner steps reuse the pre-adaptation data, with the sampling log-probs as the ratio's
+denominator; each outer epoch recomputes phi(theta) from that stored data.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, Callable, NamedTuple, Protocol
+
+import jax
+import jax.numpy as jnp
+import optax
+from flax import struct
+
+from mjx_maml import advantages, losses
+from mjx_maml.policy import GaussianMLP, gaussian_log_prob
+from mjx_maml.rollout import Trajectory, VectorEnv, episode_stats, rollout
+
+
+class TaskSet(Protocol):
+    """What the trainer needs from `envs.benchmarks.TaskSet`."""
+
+    train_families: tuple[str, ...]
+
+    def sample(self, rng: jax.Array, split: str, tasks_per_family: int) -> Any: ...
+
+
+@dataclasses.dataclass(frozen=True)
+class MAMLConfig:
+    """Hyper-parameters of the algorithm (defaults: ProMP / the paper unless noted).
+
+    Attributes:
+      meta_batch_size: tasks sampled per family per meta-iteration.
+      episodes_per_task: episodes rolled out per task, before and again after adaptation.
+      horizon: env steps per episode (at most the env's episode_length, 500 in Meta-World).
+      hidden_sizes: widths of the policy's tanh hidden layers.
+      init_log_std: initial log of the policy's action std.
+      adapt_steps: inner PPO updates; each is `ppo_epochs` full-batch SGD steps.
+      ppo_epochs: SGD steps per inner PPO update.
+      inner_lr: inner SGD step size (plain params - lr * grad).
+      outer_lr: Adam step size of the meta-update.
+      outer_epochs: Adam steps per meta-iteration on the same data.
+      clip: PPO ratio clip (inner and outer).
+      estimator: inner-loss estimator, one of lvc, naive, dice, first_order (see `losses`).
+      gamma: discount.
+      gae_lambda: GAE lambda (1.0: Monte-Carlo returns minus the baseline, as garage's MAML).
+      baseline: per-task baseline, "linear" (garage/ProMP feature regression) or "value" (a small
+        MLP fitted per task and iteration, see `advantages.fit_value_net`).
+    """
+
+    meta_batch_size: int = 20
+    episodes_per_task: int = 10
+    horizon: int = 500
+    hidden_sizes: tuple[int, ...] = (100, 100)
+    init_log_std: float = 0.0
+    adapt_steps: int = 1
+    ppo_epochs: int = 3
+    inner_lr: float = 0.01
+    outer_lr: float = 0.01
+    outer_epochs: int = 1
+    clip: float = 0.1
+    estimator: losses.Estimator = "lvc"
+    gamma: float = 0.99
+    gae_lambda: float = 1.0
+    baseline: advantages.Baseline = "linear"
+
+    def __post_init__(self):
+        for name in ("meta_batch_size", "episodes_per_task", "horizon", "adapt_steps", "ppo_epochs", "outer_epochs"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or value <= 0:
+                raise ValueError(f"{name} must be a positive integer; got {value!r}")
+        if not self.hidden_sizes or any(not isinstance(w, int) or w <= 0 for w in self.hidden_sizes):
+            raise ValueError(f"hidden_sizes must be a non-empty tuple of positive integers; got {self.hidden_sizes!r}")
+        for name in ("inner_lr", "outer_lr", "clip"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be > 0; got {getattr(self, name)!r}")
+        for name in ("gamma", "gae_lambda"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f"{name} must be in [0, 1]; got {getattr(self, name)!r}")
+        if self.estimator not in losses.ESTIMATORS:
+            raise ValueError(f"unknown estimator {self.estimator!r}; allowed: {', '.join(losses.ESTIMATORS)}")
+        if self.baseline not in advantages.BASELINES:
+            raise ValueError(f"unknown baseline {self.baseline!r}; allowed: {', '.join(advantages.BASELINES)}")
+
+
+@struct.dataclass
+class TrainState:
+    """Everything a checkpoint holds: theta, Adam's state, the running PRNGKey and the iteration."""
+
+    params: Any
+    opt_state: Any
+    rng: jax.Array
+    iteration: jax.Array
+
+
+class MetaLearner(NamedTuple):
+    """The pure functions of one configured trainer.
+
+    Attributes:
+      init: `(rng) -> TrainState` fresh theta and Adam state; rng is kept as the running key.
+      meta_iteration: jitted `(train_state, rng) -> (train_state, metrics)`.
+      adapt: `(theta, traj, adv) -> phi` batched over the task axis (for evaluation and tests).
+      meta_loss: `(theta, pre, pre_adv, post, post_adv) -> scalar` whose grad is the meta-gradient.
+      policy: the flax module.
+      env_steps_per_iteration: pre- plus post-adaptation env steps of one meta-iteration.
+    """
+
+    init: Callable
+    meta_iteration: Callable
+    adapt: Callable
+    meta_loss: Callable
+    policy: GaussianMLP
+    env_steps_per_iteration: int
+
+
+def make_meta_learner(config: MAMLConfig, env: VectorEnv, task_set: TaskSet) -> MetaLearner:
+    """Builds the trainer for `env`, which must step all meta_batch_size * episodes_per_task envs of
+    every family of `task_set.train_families` at once (family-major)."""
+    n_families = len(task_set.train_families)
+    n_tasks = n_families * config.meta_batch_size
+    if env.batch_size != n_tasks * config.episodes_per_task:
+        raise ValueError(
+            f"env.batch_size {env.batch_size} != families ({n_families}) x meta_batch_size "
+            f"({config.meta_batch_size}) x episodes_per_task ({config.episodes_per_task})"
+        )
+    if config.horizon > env.episode_length:
+        raise ValueError(f"horizon {config.horizon} exceeds the env's episode_length {env.episode_length}")
+    policy = GaussianMLP(env.action_size, tuple(config.hidden_sizes), config.init_log_std)
+    optimizer = optax.adam(config.outer_lr)
+
+    def logp_of(params, traj_obs, traj_action):
+        mean, log_std = policy.apply(params, traj_obs)
+        return gaussian_log_prob(mean, log_std, traj_action)
+
+    def adapt_one(theta, traj: Trajectory, adv):
+        """phi(theta) of one task from its (E, T) pre-adaptation samples."""
+
+        def inner_loss(phi):
+            logp = logp_of(phi, traj.obs, traj.action)
+            return -losses.inner_objective(config.estimator, logp, traj.logp, adv, config.clip)
+
+        def sgd_step(phi, _):
+            grads = jax.grad(inner_loss)(phi)
+            return jax.tree.map(lambda p, g: p - config.inner_lr * g, phi, grads), None
+
+        phi, _ = jax.lax.scan(sgd_step, theta, None, length=config.adapt_steps * config.ppo_epochs)
+        if config.estimator == "first_order":
+            phi = jax.tree.map(lambda t, p: t + jax.lax.stop_gradient(p - t), theta, phi)
+        return phi
+
+    adapt = jax.vmap(adapt_one, in_axes=(None, 0, 0))
+
+    def meta_loss(theta, pre: Trajectory, pre_adv, post: Trajectory, post_adv):
+        """Minus the mean over tasks of the outer PPO surrogate of phi_i(theta) on post_i."""
+        phi = adapt(theta, pre, pre_adv)
+        logp = jax.vmap(logp_of)(phi, post.obs, post.action)
+        per_task = jax.vmap(losses.outer_objective, in_axes=(0, 0, 0, None))(logp, post.logp, post_adv, config.clip)
+        return -per_task.mean()
+
+    def task_advantages(traj: Trajectory):
+        return jax.vmap(advantages.task_advantages, in_axes=(0, 0, None, None, None))(
+            traj.obs, traj.reward, config.gamma, config.gae_lambda, config.baseline
+        )
+
+    def init(rng: jax.Array) -> TrainState:
+        init_rng, rng = jax.random.split(rng)
+        params = policy.init(init_rng, jnp.zeros((env.observation_size,), jnp.float32))
+        return TrainState(params, optimizer.init(params), rng, jnp.zeros((), jnp.int32))
+
+    def meta_iteration(train_state: TrainState, rng: jax.Array):
+        task_rng, pre_rng, post_rng = jax.random.split(rng, 3)
+        tasks = task_set.sample(task_rng, "train", config.meta_batch_size)
+        env_tasks = jax.tree.map(lambda x: jnp.repeat(x, config.episodes_per_task, axis=0), tasks)
+        theta = train_state.params
+        theta_per_task = jax.tree.map(lambda x: jnp.broadcast_to(x, (n_tasks,) + x.shape), theta)
+
+        pre = rollout(env, policy.apply, theta_per_task, env_tasks, pre_rng, config.horizon)
+        pre_adv = task_advantages(pre)
+        phi = adapt(theta, pre, pre_adv)
+        post = rollout(env, policy.apply, phi, env_tasks, post_rng, config.horizon)
+        post_adv = task_advantages(post)
+
+        def outer_epoch(carry, _):
+            params, opt_state = carry
+            loss, grads = jax.value_and_grad(meta_loss)(params, pre, pre_adv, post, post_adv)
+            updates, opt_state = optimizer.update(grads, opt_state, params)
+            return (optax.apply_updates(params, updates), opt_state), (loss, optax.tree.norm(grads))
+
+        (params, opt_state), (loss, grad_norm) = jax.lax.scan(
+            outer_epoch, (theta, train_state.opt_state), None, length=config.outer_epochs
+        )
+        pre_return, pre_success = episode_stats(pre)
+        post_return, post_success = episode_stats(post)
+        metrics = {
+            "pre_return": pre_return.mean(),
+            "post_return": post_return.mean(),
+            "pre_success": pre_success.mean(),
+            "post_success": post_success.mean(),
+            "post_success_per_family": post_success.reshape(n_families, -1).mean(-1),
+            "outer_loss": loss[0],
+            "grad_norm": grad_norm[0],
+            "policy_std": jnp.exp(theta["params"]["log_std"]).mean(),
+        }
+        new_state = TrainState(params, opt_state, train_state.rng, train_state.iteration + 1)
+        return new_state, metrics
+
+    return MetaLearner(
+        init=init,
+        meta_iteration=jax.jit(meta_iteration),
+        adapt=adapt,
+        meta_loss=meta_loss,
+        policy=policy,
+        env_steps_per_iteration=2 * env.batch_size * config.horizon,
+    )

@@ -1,0 +1,95 @@
+"""Batched on-device rollouts: one `jax.lax.scan` over the horizon, every task's episodes in parallel."""
+
+from __future__ import annotations
+
+from typing import Any, Callable, Protocol
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+from mjx_maml.policy import sample_action
+
+
+class VectorEnv(Protocol):
+    """What the trainer needs from an env (`envs.VectorEnv` or the test point mass).
+
+    `reset(rng, tasks)` and `step(state, actions)` act on `batch_size` envs at once; the state
+    exposes `obs` (batch, observation_size), `reward` (batch,) and `info["success"]` (batch,).
+    """
+
+    observation_size: int
+    action_size: int
+    episode_length: int
+    batch_size: int
+
+    def reset(self, rng: jax.Array, tasks: Any) -> Any: ...
+
+    def step(self, state: Any, actions: jax.Array) -> Any: ...
+
+
+@struct.dataclass
+class Trajectory:
+    """Episodes grouped by task: N tasks x E episodes x T steps.
+
+    Attributes:
+      obs: (N, E, T, O) observation the action was taken in.
+      action: (N, E, T, A) unclipped Gaussian sample (the env got `clip(action, -1, 1)`).
+      logp: (N, E, T) log-prob of `action` under the sampling params (nats).
+      reward: (N, E, T) reward of the step.
+      success: (N, E, T) 1.0 where the step's `info["success"]` was set.
+    """
+
+    obs: jax.Array
+    action: jax.Array
+    logp: jax.Array
+    reward: jax.Array
+    success: jax.Array
+
+
+def rollout(
+    env: VectorEnv,
+    apply_fn: Callable[[Any, jax.Array], tuple[jax.Array, jax.Array]],
+    params: Any,
+    tasks: Any,
+    rng: jax.Array,
+    horizon: int,
+) -> Trajectory:
+    """Runs `horizon` steps of every env from a reset, each task with its own params.
+
+    Args:
+      env: the batch env; `env.batch_size` must equal N * E.
+      apply_fn: `(params, obs (E, O)) -> (mean (E, A), log_std (A,))` for one task's params.
+      params: policy params with a leading task axis N on every leaf.
+      tasks: env tasks (batch_size,), each task repeated E times consecutively (jnp.repeat).
+      rng: PRNGKey for the reset and the action noise.
+      horizon: steps per episode T.
+
+    Returns:
+      The Trajectory (N, E, T, ...).
+    """
+    n_tasks = jax.tree.leaves(params)[0].shape[0]
+    episodes = env.batch_size // n_tasks
+    reset_rng, noise_rng = jax.random.split(rng)
+    state = env.reset(reset_rng, tasks)
+
+    def step(state, step_rng):
+        obs = state.obs.reshape(n_tasks, episodes, -1)
+        mean, log_std = jax.vmap(apply_fn)(params, obs)
+        action, logp = sample_action(step_rng, mean, log_std[:, None, :])
+        state = env.step(state, jnp.clip(action, -1.0, 1.0).reshape(env.batch_size, -1))
+        reward = state.reward.reshape(n_tasks, episodes)
+        success = state.info["success"].reshape(n_tasks, episodes)
+        return state, Trajectory(obs, action, logp, reward, success)
+
+    _, traj = jax.lax.scan(step, state, jax.random.split(noise_rng, horizon))
+    return jax.tree.map(lambda x: jnp.moveaxis(x, 0, 2), traj)
+
+
+def episode_stats(traj: Trajectory) -> tuple[jax.Array, jax.Array]:
+    """Per-episode undiscounted return and Meta-World success (success at any step).
+
+    Returns:
+      (return (N, E), success (N, E) in {0, 1}).
+    """
+    return traj.reward.sum(-1), traj.success.max(-1)

@@ -1,0 +1,180 @@
+"""`python -m mjx_maml.train`: meta-train MAML-PPO on a Meta-World task set.
+
+Writes, under --out-dir: `config.json`, `metrics.jsonl` (one JSON line per meta-iteration),
+TensorBoard events in `tb/`, and orbax checkpoints in `checkpoints/` every --checkpoint-every
+iterations and at the end. `--resume` restores the newest checkpoint, truncates metrics.jsonl to
+its iteration and continues; with the same config the metrics match an uninterrupted run exactly
+(keys under `time/` are host wall-clock measurements and naturally differ).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import jax
+import numpy as np
+import tyro
+from tensorboardX import SummaryWriter
+from tqdm import tqdm
+
+from mjx_maml import suites
+from mjx_maml.checkpoint import Checkpointer
+from mjx_maml.maml import MAMLConfig, make_meta_learner
+
+# Settings that do not change the numbers of a run; every other field must match on --resume.
+RESUMABLE_FIELDS = ("iterations", "checkpoint_every", "out_dir", "resume")
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainConfig:
+    """Meta-training run.
+
+    Attributes:
+      task_set: benchmark name ("ML1:reach-v3", "ML1:push-v3", "ML10", ...).
+      seed: seeds the policy init, task sampling, rollouts and the task set's variants.
+      iterations: total meta-iterations (a resumed run continues up to this count).
+      checkpoint_every: save a checkpoint every this many iterations (and after the last).
+      out_dir: run directory.
+      resume: continue from the newest checkpoint in out_dir.
+      maml: algorithm hyper-parameters.
+    """
+
+    task_set: str = "ML1:reach-v3"
+    seed: int = 0
+    iterations: int = 100
+    checkpoint_every: int = 10
+    out_dir: Path = Path("runs/maml")
+    resume: bool = False
+    maml: MAMLConfig = MAMLConfig(meta_batch_size=10, episodes_per_task=4, horizon=150, hidden_sizes=(100, 100))
+
+    def __post_init__(self):
+        for name in ("iterations", "checkpoint_every"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or value <= 0:
+                raise ValueError(f"{name} must be a positive integer; got {value!r}")
+
+
+def config_json(config: TrainConfig) -> dict[str, Any]:
+    return json.loads(json.dumps(dataclasses.asdict(config), default=str))
+
+
+def check_resumable(saved: dict[str, Any], config: TrainConfig) -> None:
+    """Raises ValueError naming every numbers-changing field that differs from the saved run."""
+    current = config_json(config)
+    diffs = [f"{k}: saved {saved.get(k)!r}, now {v!r}" for k, v in current.items() if k not in RESUMABLE_FIELDS and saved.get(k) != v]
+    if diffs:
+        raise ValueError("--resume with a config that differs from the saved run's: " + "; ".join(diffs))
+
+
+def truncate_metrics(path: Path, iteration: int) -> None:
+    """Keeps the lines of iterations <= `iteration` (atomically, via a temp file and rename)."""
+    lines = path.read_text().splitlines(keepends=True) if path.exists() else []
+    kept = [line for line in lines if line.strip() and json.loads(line)["iteration"] <= iteration]
+    if len(kept) != iteration:
+        raise ValueError(f"--resume: {path} has {len(kept)} lines up to iteration {iteration}; expected {iteration}")
+    tmp = path.with_suffix(".jsonl.tmp")
+    tmp.write_text("".join(kept))
+    os.replace(tmp, path)
+
+
+def to_record(metrics: dict[str, np.ndarray], families: tuple[str, ...]) -> dict[str, float]:
+    """Flattens per-family vectors into `<key>/<family>` scalars."""
+    record = {}
+    for key, value in metrics.items():
+        if value.ndim == 0:
+            record[key] = float(value)
+        else:
+            record.update({f"{key}/{family}": float(v) for family, v in zip(families, value)})
+    return record
+
+
+def train(config: TrainConfig) -> Path:
+    """Runs (or resumes) meta-training; returns the path of metrics.jsonl.
+
+    Raises:
+      ValueError: unknown task set, a config the env cannot run, an output dir that already holds a
+        run (without --resume), or a missing / corrupt / mismatching checkpoint on --resume.
+    """
+    out = config.out_dir
+    metrics_path, config_path = out / "metrics.jsonl", out / "config.json"
+    if config.resume:
+        if not config_path.exists():
+            raise ValueError(f"--resume: no run in {out} ({config_path} is missing)")
+        check_resumable(json.loads(config_path.read_text()), config)
+    elif metrics_path.exists() or (out / "checkpoints").exists():
+        raise ValueError(f"{out} already holds a run; pass --resume to continue it or choose another --out-dir")
+
+    suite = suites.resolve(config.task_set, config.seed)
+    families = tuple(suite.task_set.train_families)
+    env = suite.make_env(families, config.maml.meta_batch_size * config.maml.episodes_per_task)
+    learner = make_meta_learner(config.maml, env, suite.task_set)
+    train_state = learner.init(jax.random.PRNGKey(config.seed))
+
+    out.mkdir(parents=True, exist_ok=True)
+    checkpointer = Checkpointer(out / "checkpoints")
+    if config.resume:
+        train_state = checkpointer.restore_latest(train_state)
+        truncate_metrics(metrics_path, int(train_state.iteration))
+    else:
+        config_path.write_text(json.dumps(config_json(config), indent=2))
+    start = int(train_state.iteration)
+
+    t0 = time.perf_counter()
+    meta_iteration = learner.meta_iteration.lower(train_state, train_state.rng).compile()
+    compile_s = time.perf_counter() - t0
+    writer = SummaryWriter(str(out / "tb"), purge_step=start)
+    bar = tqdm(total=config.iterations, initial=start, desc=f"MAML {config.task_set}", dynamic_ncols=True)
+    bar.write(f"compiled the meta-iteration in {compile_s:.1f} s; {learner.env_steps_per_iteration} env steps per iteration")
+    with metrics_path.open("a") as metrics_file:
+        for _ in range(start, config.iterations):
+            t0 = time.perf_counter()
+            rng, key = jax.random.split(train_state.rng)
+            train_state, metrics = meta_iteration(train_state.replace(rng=rng), key)
+            metrics = jax.device_get(metrics)
+            iteration_s = time.perf_counter() - t0
+            iteration = int(train_state.iteration)
+            record = {
+                "iteration": iteration,
+                "env_steps": iteration * learner.env_steps_per_iteration,
+                **to_record(metrics, families),
+                "time/iteration_s": iteration_s,
+                "time/env_steps_per_s": learner.env_steps_per_iteration / iteration_s,
+            }
+            metrics_file.write(json.dumps(record) + "\n")
+            metrics_file.flush()
+            for key_, value in record.items():
+                if key_ != "iteration":
+                    writer.add_scalar(key_, value, iteration)
+            if iteration % config.checkpoint_every == 0 or iteration == config.iterations:
+                checkpointer.save(train_state)
+            bar.set_postfix(
+                pre_R=f"{record['pre_return']:.1f}",
+                post_R=f"{record['post_return']:.1f}",
+                pre_S=f"{record['pre_success']:.2f}",
+                post_S=f"{record['post_success']:.2f}",
+                sps=f"{record['time/env_steps_per_s']:.0f}",
+            )
+            bar.update()
+    bar.close()
+    writer.close()
+    checkpointer.close()
+    return metrics_path
+
+
+def main(argv: list[str] | None = None) -> None:
+    try:
+        config = tyro.cli(TrainConfig, args=argv, prog="python -m mjx_maml.train", config=(tyro.conf.OmitArgPrefixes,))
+        train(config)
+    except ValueError as err:
+        print(f"mjx_maml.train: error: {err}", file=sys.stderr)
+        raise SystemExit(2) from err
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,184 @@
+"""Meta-gradient vs finite differences, and the inner estimators vs their definitions."""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from mjx_maml import advantages, losses
+from mjx_maml.maml import MAMLConfig, make_meta_learner
+from mjx_maml.policy import gaussian_log_prob
+from mjx_maml.rollout import rollout
+from tests import pointmass
+
+sg = jax.lax.stop_gradient
+
+
+CONFIG = MAMLConfig(
+    meta_batch_size=2, episodes_per_task=2, horizon=6, hidden_sizes=(5,), ppo_epochs=2, adapt_steps=1, inner_lr=0.05
+)
+
+
+def learner_for(estimator: str):
+    suite = pointmass.SUITES["test:pointmass"](0)
+    env = suite.make_env(suite.task_set.train_families, 4)
+    return suite, env, make_meta_learner(dataclasses.replace(CONFIG, estimator=estimator), env, suite.task_set)
+
+
+def cast(dtype):
+    return lambda tree: jax.tree.map(lambda x: x.astype(dtype) if jnp.issubdtype(x.dtype, jnp.floating) else x, tree)
+
+
+@functools.cache
+def frozen_data():
+    """theta0 (float64) and pre-/post-adaptation data rolled out with theta0 and phi_lvc(theta0)."""
+    suite, env, learner = learner_for("lvc")
+    f32, f64 = cast(jnp.float32), cast(jnp.float64)
+    theta = f64(learner.init(jax.random.PRNGKey(3)).params)
+    tasks = suite.task_set.sample(jax.random.PRNGKey(4), "train", 2)
+    env_tasks = jax.tree.map(lambda x: jnp.repeat(x, 2, axis=0), tasks)
+    per_task = lambda p: jax.tree.map(lambda x: jnp.broadcast_to(x, (2,) + x.shape), p)
+
+    def adv_of(traj):
+        return jax.vmap(advantages.task_advantages, in_axes=(0, 0, None, None, None))(traj.obs, traj.reward, 0.99, 1.0, "linear")
+
+    @jax.jit
+    def collect(theta):
+        pre = f64(rollout(env, learner.policy.apply, per_task(f32(theta)), env_tasks, jax.random.PRNGKey(5), 6))
+        pre_adv = adv_of(pre)
+        phi = learner.adapt(theta, pre, pre_adv)
+        post = f64(rollout(env, learner.policy.apply, f32(phi), env_tasks, jax.random.PRNGKey(6), 6))
+        return pre, pre_adv, post, adv_of(post)
+
+    return theta, collect(theta)
+
+
+def fixed_problem(estimator: str):
+    """A tiny float64 MAML problem with frozen pre- and post-adaptation data.
+
+    The data (and their sampling log-probs) are held fixed, so meta_loss(theta) is a deterministic
+    smooth function whose derivative at theta0 is what the trainer's jax.grad must return.
+    """
+    theta, data = frozen_data()
+    learner = learner_for(estimator)[2]
+    return theta, jax.jit(lambda t: learner.meta_loss(t, *data))
+
+
+def directional_fd(loss, theta, direction, h=1e-5):
+    shift = lambda s: jax.tree.map(lambda t, d: t + s * d, theta, direction)
+    return (loss(shift(h)) - loss(shift(-h))) / (2 * h)
+
+
+def random_directions(theta, n, seed=0):
+    leaves, treedef = jax.tree.flatten(theta)
+    rngs = jax.random.split(jax.random.PRNGKey(seed), n * len(leaves)).reshape(n, len(leaves), -1)
+    return [treedef.unflatten([jax.random.normal(k, x.shape, x.dtype) for k, x in zip(ks, leaves)]) for ks in rngs]
+
+
+def dot(a, b):
+    return sum(jnp.vdot(x, y) for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(b)))
+
+
+@pytest.mark.parametrize("estimator", ["lvc", "naive", "dice"])
+def test_meta_gradient_matches_finite_differences(estimator):
+    with jax.enable_x64(True):
+        theta, loss = fixed_problem(estimator)
+        grad = jax.jit(jax.grad(loss))(theta)
+        for direction in random_directions(theta, 4):
+            analytic, numeric = float(dot(grad, direction)), float(directional_fd(loss, theta, direction))
+            assert abs(analytic - numeric) <= 1e-3 * abs(numeric) + 1e-10, (analytic, numeric)
+
+
+def test_first_order_gradient_differs_from_second_order():
+    """first_order drops the inner-update Jacobian: its gradient misses the finite differences of
+    the (numerically identical) lvc meta-loss, while lvc's matches them."""
+    with jax.enable_x64(True):
+        theta, lvc_loss = fixed_problem("lvc")
+        _, fo_loss = fixed_problem("first_order")
+        assert float(lvc_loss(theta)) == pytest.approx(float(fo_loss(theta)), rel=1e-12)
+        fo_grad, so_grad = jax.grad(fo_loss)(theta), jax.grad(lvc_loss)(theta)
+        rel_errors = []
+        for direction in random_directions(theta, 4, seed=1):
+            numeric = float(directional_fd(lvc_loss, theta, direction))
+            assert float(dot(so_grad, direction)) == pytest.approx(numeric, rel=1e-3)
+            rel_errors.append(abs(float(dot(fo_grad, direction)) - numeric) / abs(numeric))
+        assert max(rel_errors) > 1e-2, rel_errors
+
+
+# --- the inner estimators on a tiny linear-Gaussian policy -------------------------------------
+
+
+def tiny_problem(seed=0, episodes=2, horizon=3):
+    """Params (8,): a 1-d obs -> 2-d action linear mean (4) and a log-std (2); plus fixed data."""
+    k = jax.random.split(jax.random.PRNGKey(seed), 4)
+    theta = 0.3 * jax.random.normal(k[0], (8,))
+    obs = jax.random.normal(k[1], (episodes, horizon, 1))
+    action = jax.random.normal(k[2], (episodes, horizon, 2))
+    adv = jax.random.normal(k[3], (episodes, horizon))
+
+    def logp(params):
+        mean = obs * params[0:2] + params[2:4]
+        return gaussian_log_prob(mean, params[4:6] + 0.1 * params[6:8], action)
+
+    return theta, logp, adv
+
+
+@pytest.mark.parametrize("estimator", losses.ESTIMATORS)
+def test_inner_first_gradient_is_the_policy_gradient(estimator):
+    theta, logp, adv = tiny_problem()
+    inner = lambda phi: losses.inner_objective(estimator, logp(phi), sg(logp(theta)), adv, 0.1)
+    policy_gradient = jax.jit(jax.grad(lambda phi: jnp.mean(logp(phi) * adv)))(theta)
+    np.testing.assert_allclose(jax.jit(jax.grad(inner))(theta), policy_gradient, rtol=1e-5, atol=1e-7)
+
+
+def test_inner_hessians_lvc_has_score_outer_product_naive_does_not():
+    theta, logp, adv = tiny_problem()
+    logp_theta = sg(logp(theta))
+    scores = jax.jit(jax.jacrev(logp))(theta)  # (E, T, P)
+    hessians = jax.jit(jax.hessian(logp))(theta)  # (E, T, P, P)
+    a = adv[..., None, None]
+    lvc_expected = jnp.mean(a * (hessians + scores[..., :, None] * scores[..., None, :]), axis=(0, 1))
+    naive_expected = jnp.mean(a * hessians, axis=(0, 1))
+    hessian = lambda estimator: jax.jit(jax.hessian(lambda p: losses.inner_objective(estimator, logp(p), logp_theta, adv, 0.1)))
+    lvc, naive = hessian("lvc")(theta), hessian("naive")(theta)
+    np.testing.assert_allclose(lvc, lvc_expected, rtol=1e-4, atol=1e-6)
+    np.testing.assert_allclose(naive, naive_expected, rtol=1e-4, atol=1e-6)
+
+
+def magic(x):
+    """DiCE's magic box: value 1, derivatives of exp(x)."""
+    return jnp.exp(x - sg(x))
+
+
+def loaded_dice_reference(logp, adv):
+    """Loaded DiCE written out with loops: mean_e sum_t (magic(sum_{<=t} logp) - magic(sum_{<t} logp)) A_t / T."""
+    episodes, horizon = adv.shape
+    total = 0.0
+    for e in range(episodes):
+        for t in range(horizon):
+            total += (magic(jnp.sum(logp[e, : t + 1])) - magic(jnp.sum(logp[e, :t]))) * adv[e, t]
+    return total / (episodes * horizon)
+
+
+def test_dice_value_gradient_hessian_match_definition_at_theta():
+    theta, logp, adv = tiny_problem()
+    ours = lambda phi: losses.dice_objective(logp(phi), sg(logp(theta)), adv)
+    ref = lambda phi: loaded_dice_reference(logp(phi), adv)
+    for transform in (lambda f: f, jax.grad, jax.hessian):
+        np.testing.assert_allclose(jax.jit(transform(ours))(theta), jax.jit(transform(ref))(theta), rtol=1e-4, atol=1e-6)
+
+
+def test_dice_value_away_from_theta_is_importance_weighted():
+    """With phi != theta the weights are products of per-step likelihood ratios p_phi / p_theta."""
+    theta, logp, adv = tiny_problem(seed=1)
+    phi = theta + 0.05 * jnp.arange(8.0)
+    ratio = jnp.exp(logp(phi) - logp(theta))
+    prefix = jnp.cumprod(ratio, axis=1)
+    prev = jnp.concatenate([jnp.ones((adv.shape[0], 1)), prefix[:, :-1]], axis=1)
+    expected = jnp.mean((prefix - prev) * adv)
+    assert float(losses.dice_objective(logp(phi), logp(theta), adv)) == pytest.approx(float(expected), rel=1e-5)

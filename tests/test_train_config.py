@@ -1,0 +1,136 @@
+"""Config validation and --resume failure modes of `mjx_maml.train.train`."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import shutil
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import pytest
+
+from mjx_maml import suites
+from mjx_maml.checkpoint import Checkpointer
+from mjx_maml.maml import MAMLConfig, TrainState
+from mjx_maml.train import TrainConfig, train
+
+TINY = MAMLConfig(meta_batch_size=2, episodes_per_task=2, horizon=5, hidden_sizes=(4,))
+
+
+@pytest.mark.parametrize(
+    "field, value, message",
+    [
+        ("meta_batch_size", 0, "meta_batch_size must be a positive integer; got 0"),
+        ("episodes_per_task", -1, "episodes_per_task must be a positive integer; got -1"),
+        ("horizon", 0, "horizon must be a positive integer"),
+        ("adapt_steps", 0, "adapt_steps must be a positive integer"),
+        ("ppo_epochs", 0, "ppo_epochs must be a positive integer"),
+        ("outer_epochs", 0, "outer_epochs must be a positive integer"),
+        ("hidden_sizes", (), "hidden_sizes must be a non-empty tuple"),
+        ("hidden_sizes", (8, 0), "hidden_sizes must be a non-empty tuple"),
+        ("inner_lr", 0.0, "inner_lr must be > 0; got 0.0"),
+        ("outer_lr", -0.1, "outer_lr must be > 0; got -0.1"),
+        ("clip", 0.0, "clip must be > 0"),
+        ("gamma", 1.5, r"gamma must be in \[0, 1\]"),
+        ("gae_lambda", -0.5, r"gae_lambda must be in \[0, 1\]"),
+        ("baseline", "critic", "unknown baseline 'critic'; allowed: linear, value"),
+        ("estimator", "maml++", "unknown estimator 'maml\\+\\+'; allowed: lvc, naive, dice, first_order"),
+    ],
+)
+def test_maml_config_rejects(field, value, message):
+    with pytest.raises(ValueError, match=message):
+        dataclasses.replace(TINY, **{field: value})
+
+
+@pytest.mark.parametrize("field", ["iterations", "checkpoint_every"])
+def test_train_config_rejects_non_positive(field):
+    with pytest.raises(ValueError, match=f"{field} must be a positive integer; got 0"):
+        TrainConfig(**{field: 0})
+
+
+def test_unknown_task_set(monkeypatch):
+    monkeypatch.setenv(suites.SUITE_MODULES_VAR, "tests.pointmass")
+    with pytest.raises(ValueError, match="'ML7:nope'"):
+        suites.resolve("ML7:nope", 0)
+
+
+@pytest.fixture(scope="module")
+def finished_run(tmp_path_factory):
+    """A 2-iteration point-mass run with checkpoints at 1 and 2."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv(suites.SUITE_MODULES_VAR, "tests.pointmass")
+        out = tmp_path_factory.mktemp("run") / "out"
+        config = TrainConfig(task_set="test:pointmass", iterations=2, checkpoint_every=1, out_dir=out, maml=TINY)
+        train(config)
+        yield config
+
+
+def copy_run(config: TrainConfig, tmp_path: Path, **changes) -> TrainConfig:
+    shutil.copytree(config.out_dir, tmp_path / "out")
+    return dataclasses.replace(config, out_dir=tmp_path / "out", **changes)
+
+
+@pytest.fixture(autouse=True)
+def pointmass_suite(monkeypatch):
+    monkeypatch.setenv(suites.SUITE_MODULES_VAR, "tests.pointmass")
+
+
+def test_refuses_to_overwrite_a_run(finished_run):
+    with pytest.raises(ValueError, match="already holds a run"):
+        train(finished_run)
+
+
+def test_resume_needs_a_run(tmp_path):
+    config = TrainConfig(task_set="test:pointmass", out_dir=tmp_path / "empty", resume=True, maml=TINY)
+    with pytest.raises(ValueError, match="no run in"):
+        train(config)
+
+
+def test_resume_without_checkpoint(finished_run, tmp_path):
+    config = copy_run(finished_run, tmp_path, resume=True)
+    shutil.rmtree(config.out_dir / "checkpoints")
+    with pytest.raises(ValueError, match="no checkpoint in"):
+        train(config)
+
+
+def test_resume_with_corrupt_checkpoint(finished_run, tmp_path):
+    config = copy_run(finished_run, tmp_path, resume=True)
+    for path in (config.out_dir / "checkpoints" / "2").rglob("*"):
+        if path.is_file():
+            path.write_bytes(b"garbage")
+    with pytest.raises(ValueError, match="corrupt or incompatible"):
+        train(config)
+
+
+def test_resume_with_a_different_config(finished_run, tmp_path):
+    config = copy_run(finished_run, tmp_path, resume=True, seed=1)
+    with pytest.raises(ValueError, match="seed: saved 0, now 1"):
+        train(config)
+
+
+def test_unfinished_save_is_ignored_and_resume_extends_the_run(finished_run, tmp_path):
+    """A step orbax did not finalise (killed mid-save: `<step>.orbax-checkpoint-tmp*`) is skipped."""
+    config = copy_run(finished_run, tmp_path, resume=True, iterations=3)
+    partial = config.out_dir / "checkpoints" / "3.orbax-checkpoint-tmp-1234"
+    partial.mkdir()
+    (partial / "junk").write_text("half written")
+    assert Checkpointer(config.out_dir / "checkpoints").latest_step() == 2
+    lines = (config.out_dir / "metrics.jsonl").read_text().splitlines()
+    assert [json.loads(line)["iteration"] for line in lines] == [1, 2]
+    train(config)
+    lines = (config.out_dir / "metrics.jsonl").read_text().splitlines()
+    assert [json.loads(line)["iteration"] for line in lines] == [1, 2, 3]
+
+
+def test_checkpoint_is_written_to_a_temporary_dir_then_renamed(tmp_path, monkeypatch):
+    renames = []
+    rename = os.rename
+    monkeypatch.setattr(os, "rename", lambda src, dst: (renames.append((str(src), str(dst))), rename(src, dst))[1])
+    checkpointer = Checkpointer(tmp_path / "ck")
+    checkpointer.save(TrainState({"w": jnp.ones(3)}, (), jax.random.PRNGKey(0), jnp.array(4, jnp.int32)))
+    final = str((tmp_path / "ck" / "4").absolute())
+    assert (final + ".orbax-checkpoint-tmp", final) in [(src.split("-tmp")[0] + "-tmp", dst) for src, dst in renames]
+    assert checkpointer.latest_step() == 4

@@ -1,0 +1,78 @@
+"""`python -m mjx_maml.train`: SIGKILL mid-run + --resume reproduces an uninterrupted run exactly."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+ARGS = [
+    "--task-set", "test:pointmass", "--seed", "7", "--iterations", "60", "--checkpoint-every", "5",
+    "--meta-batch-size", "2", "--episodes-per-task", "2", "--horizon", "10", "--hidden-sizes", "8",
+]
+
+
+def env_vars(cache_dir: Path) -> dict[str, str]:
+    return {
+        **os.environ,
+        "PYTHONPATH": str(REPO),
+        "MJX_MAML_SUITES": "tests.pointmass",
+        "JAX_PLATFORMS": "cpu",
+        "JAX_COMPILATION_CACHE_DIR": str(cache_dir),
+        "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS": "0",
+    }
+
+
+def train_cmd(out: Path, *extra: str) -> list[str]:
+    return [sys.executable, "-m", "mjx_maml.train", *ARGS, "--out-dir", str(out), *extra]
+
+
+def finalized_steps(checkpoints: Path) -> list[int]:
+    return sorted(int(p.name) for p in checkpoints.glob("*") if p.name.isdigit()) if checkpoints.exists() else []
+
+
+def deterministic(metrics_path: Path) -> list[dict]:
+    """metrics.jsonl without the host wall-clock `time/` keys."""
+    lines = [json.loads(line) for line in metrics_path.read_text().splitlines()]
+    return [{k: v for k, v in line.items() if not k.startswith("time/")} for line in lines]
+
+
+def test_sigkill_then_resume_matches_uninterrupted_run(tmp_path):
+    env = env_vars(tmp_path / "jax_cache")
+    reference = tmp_path / "reference"
+    subprocess.run(train_cmd(reference), env=env, cwd=REPO, check=True, capture_output=True, timeout=120)
+
+    killed = tmp_path / "killed"
+    proc = subprocess.Popen(train_cmd(killed), env=env, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120
+    while not finalized_steps(killed / "checkpoints") and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.005)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert proc.returncode == -signal.SIGKILL, proc.stderr.read().decode()[-2000:]
+    steps = finalized_steps(killed / "checkpoints")
+    assert steps and steps[-1] < 60
+    assert len(deterministic(killed / "metrics.jsonl")) < 60
+
+    resumed = subprocess.run(train_cmd(killed, "--resume"), env=env, cwd=REPO, capture_output=True, timeout=120)
+    assert resumed.returncode == 0, resumed.stderr.decode()[-2000:]
+    expected = deterministic(reference / "metrics.jsonl")
+    assert [line["iteration"] for line in expected] == list(range(1, 61))
+    assert deterministic(killed / "metrics.jsonl") == expected
+    assert finalized_steps(killed / "checkpoints")[-1] == 60
+
+
+def test_cli_rejects_bad_values_with_a_message():
+    run = subprocess.run(
+        [sys.executable, "-m", "mjx_maml.train", "--inner-lr", "-1"], cwd=REPO, capture_output=True, timeout=60,
+        env={**os.environ, "PYTHONPATH": str(REPO)},
+    )
+    assert run.returncode == 2
+    assert "inner_lr must be > 0; got -1" in run.stderr.decode()
