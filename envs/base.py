@@ -77,7 +77,7 @@ class SawyerEnv:
     def __init__(self) -> None:
         self.mj_model: mujoco.MjModel = scene.build_model(self.scene_spec())
         self.mjx_model = mjx.put_model(self.mj_model)
-        self.settled = scene.settle(self.mj_model, self.hand_init_pos, self.fixture_defaults())
+        self.settled = scene.settle(self.mj_model, self.hand_init_pos)
         ids = self.mj_model
         self._hand = ids.body("hand").id
         self._left_pad, self._right_pad = ids.body("leftpad").id, ids.body("rightpad").id
@@ -95,10 +95,6 @@ class SawyerEnv:
         """The task's bodies and contact pairs."""
         raise NotImplementedError
 
-    def fixture_defaults(self) -> dict[str, np.ndarray]:
-        """Mocap fixture body name -> its MJCF default position (used during the settle)."""
-        return {}
-
     def layout(self, rand_vec: jax.Array, settled_qpos: jax.Array) -> tuple[jax.Array, dict[str, jax.Array], dict[str, jax.Array]]:
         """Places the task's objects for a task vector (the task part of `reset_model`).
 
@@ -106,8 +102,9 @@ class SawyerEnv:
           rand_vec: (k,) the task vector (k = len(rand_low)).
           settled_qpos: (nq,) qpos after the settle.
         Returns:
-          qpos (nq,), fixture positions {mocap body name: (3,)}, episode constants (at least
-          `target_pos` (3,) and `obj_init_pos` (3,)).
+          qpos (nq,), positions of the bodies Meta-World moves per task {body name: (3,) relative to
+          its parent, i.e. `model.body_pos`}, episode constants (at least `target_pos` (3,) and
+          `obj_init_pos` (3,)).
         """
         raise NotImplementedError
 
@@ -133,7 +130,20 @@ class SawyerEnv:
         """Task-specific live quantities the reward reads (default none)."""
         return {}
 
+    # Episode constants beyond target_pos/obj_init_pos/init_tcp/hand_init_pos that `reward` reads, by
+    # their name in the recorded Meta-World reference data (tests/data/metaworld/<task>.npz).
+    reference_episode_keys: ClassVar[tuple[str, ...]] = ()
+
+    @staticmethod
+    def reference_live(ref: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """`live_extra`'s entries computed from recorded reference data (qpos, ...); default none."""
+        return {}
+
     # ----------------------------------------------------------------------------- shared pipeline
+    def _model(self, body_pos: jax.Array) -> mjx.Model:
+        """The MJX model with this task variant's body placements (batched per env under vmap)."""
+        return self.mjx_model.replace(body_pos=body_pos)
+
     @property
     def rand_size(self) -> int:
         return len(self.rand_low)
@@ -175,16 +185,16 @@ class SawyerEnv:
         """
         del rng
         rand_vec = task.rand_vec[: self.rand_size]
-        qpos, fixtures, episode = self.layout(rand_vec, jnp.asarray(self.settled.qpos))
+        qpos, placed, episode = self.layout(rand_vec, jnp.asarray(self.settled.qpos))
         model = self.mj_model
-        mocap_pos = jnp.zeros((model.nmocap, 3)).at[model.body("mocap").mocapid[0]].set(jnp.asarray(self.hand_init_pos))
-        for body, pos in fixtures.items():
-            mocap_pos = mocap_pos.at[model.body(body).mocapid[0]].set(pos)
-        mocap_quat = jnp.tile(jnp.array([1.0, 0.0, 0.0, 0.0]), (model.nmocap, 1))
-        mocap_quat = mocap_quat.at[model.body("mocap").mocapid[0]].set(jnp.asarray(scene.MOCAP_QUAT))
-        qvel = jnp.zeros(model.nv).at[: 9].set(jnp.asarray(self.settled.qvel[:9]))
+        body_pos = jnp.asarray(model.body_pos, jnp.float32)
+        for body, pos in placed.items():
+            body_pos = body_pos.at[model.body(body).id].set(pos)
+        mocap_pos = jnp.asarray(self.hand_init_pos, jnp.float32)[None]
+        mocap_quat = jnp.asarray(scene.MOCAP_QUAT, jnp.float32)[None]
+        qvel = jnp.zeros(model.nv).at[:9].set(jnp.asarray(self.settled.qvel[:9]))  # arm + fingers
         data = self._data0.replace(qpos=qpos, qvel=qvel, mocap_pos=mocap_pos, mocap_quat=mocap_quat)
-        data = mjx.forward(self.mjx_model, data)
+        data = mjx.forward(self._model(body_pos), data)
         episode = {
             "init_tcp": jnp.asarray(self.settled.tcp),
             "hand_init_pos": jnp.asarray(self.hand_init_pos),
@@ -198,6 +208,7 @@ class SawyerEnv:
             "truncation": zero,
             "steps": jnp.zeros((), jnp.int32),
             "prev_frame": frame,
+            "body_pos": body_pos,
             "episode": episode,
             "task": task,
         }
@@ -207,11 +218,11 @@ class SawyerEnv:
         """One Meta-World step: mocap increment, 5 physics substeps, observation, reward (spec 1.4)."""
         action = sanitize_action(action)
         data = state.data
-        mocap = self.mj_model.body("mocap").mocapid[0]
-        target = jnp.clip(data.mocap_pos[mocap] + action[:3] * ACTION_SCALE, MOCAP_LOW, MOCAP_HIGH)
-        data = data.replace(mocap_pos=data.mocap_pos.at[mocap].set(target), ctrl=jnp.array([action[3], -action[3]]))
-        data = jax.lax.fori_loop(0, scene.FRAME_SKIP, lambda _, d: mjx.step(self.mjx_model, d), data)
-        data = mjx.kinematics(self.mjx_model, data)
+        target = jnp.clip(data.mocap_pos[0] + action[:3] * ACTION_SCALE, MOCAP_LOW, MOCAP_HIGH)
+        data = data.replace(mocap_pos=target[None], ctrl=jnp.array([action[3], -action[3]]))
+        model = self._model(state.info["body_pos"])
+        data = jax.lax.fori_loop(0, scene.FRAME_SKIP, lambda _, d: mjx.step(model, d), data)
+        data = mjx.kinematics(model, data)
         task, episode = state.info["task"], state.info["episode"]
         frame = self.frame(data)
         obs = jnp.concatenate([frame, state.info["prev_frame"], self.goal_obs(episode, task.goal_observable)])

@@ -11,14 +11,19 @@ import numpy as np
 
 from envs.base import SawyerEnv
 from envs.core import RAND_VEC_SIZE, Task
+from envs.tasks.door_open import DoorOpenV3
 from envs.tasks.drawer_close import DrawerCloseV3
 from envs.tasks.handle_pull import HandlePullV3
+from envs.tasks.pick_place import PickPlaceV3
 from envs.tasks.push import PushV3
 from envs.tasks.reach import ReachV3
 from envs.tasks.sweep_into import SweepIntoV3
 
 _FAMILIES: dict[str, type[SawyerEnv]] = {
-    cls.name: cls for cls in (ReachV3, PushV3, SweepIntoV3, HandlePullV3, DrawerCloseV3)
+    cls.name: cls for cls in (
+        ReachV3, PushV3, SweepIntoV3, HandlePullV3, DrawerCloseV3,
+        PickPlaceV3, DoorOpenV3,
+    )
 }
 TASK_NAMES: tuple[str, ...] = tuple(_FAMILIES)
 
@@ -28,6 +33,11 @@ def check_name(name: str) -> str:
     if name not in _FAMILIES:
         raise ValueError(f"unknown task {name!r}; known tasks: {', '.join(TASK_NAMES)}")
     return name
+
+
+def family_class(name: str) -> type[SawyerEnv]:
+    """The env class of a task family (no model is built)."""
+    return _FAMILIES[check_name(name)]
 
 
 @functools.lru_cache(maxsize=None)

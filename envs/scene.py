@@ -14,8 +14,9 @@ Euler integration keeps `eulerdamp` on, as Meta-World does: the arm's joint damp
 wrist links is unstable with explicit damping (measured: the settle diverges with eulerdamp off), and
 the implicit damping costs one extra 9x9 factorisation per substep. Newton needs >= 2 iterations for
 the weld (1 iteration leaves the arm at qpos0).
-Task fixtures that Meta-World moves by editing `model.body_pos` (drawer, handle box, ...) are mocap
-bodies here, so one compiled model serves a whole batch of task variants.
+Task fixtures that Meta-World moves by editing `model.body_pos` (drawer, handle box, ...) are moved
+the same way here: each env carries its own `body_pos`, so one compiled model serves a whole batch of
+task variants. (Mocap fixtures would be cheaper but MJX does not move a mocap body's children.)
 """
 
 from __future__ import annotations
@@ -175,21 +176,20 @@ class SettledState:
     hand: np.ndarray
 
 
-def settle(model: mujoco.MjModel, hand_init_pos: Sequence[float], fixtures: dict[str, np.ndarray]) -> SettledState:
+def settle(model: mujoco.MjModel, hand_init_pos: Sequence[float]) -> SettledState:
     """Runs `_reset_hand` from qpos0 with MuJoCo (C) on the same model MJX uses.
 
     Meta-World settles the arm for 50 steps (gripper open) on every reset, starting from qpos0. The
-    result depends only on `hand_init_pos` and the fixtures' poses, so it is computed once per task
-    family on the host and reused by every MJX reset (which then costs no physics at all).
+    result depends only on `hand_init_pos` (the arm touches no task object while it swings in; in
+    Meta-World's handle tasks a claw brushes the handle, changing the arm's pose by < 0.3 mm), so it is
+    computed once per task family on the host and reused by every MJX reset (which then costs no physics).
+    Free objects settle from their MJCF poses at the same time (giving e.g. push's rest height).
 
     Args:
-      model: the task's compiled scene.
+      model: the task's compiled scene (fixtures at their MJCF default positions).
       hand_init_pos: (3,) mocap target of the settle, metres.
-      fixtures: mocap body name -> (3,) position during the settle (e.g. the drawer at its default).
     """
     data = mujoco.MjData(model)
-    for name, pos in fixtures.items():
-        data.mocap_pos[model.body(name).mocapid[0]] = pos
     mocap = model.body("mocap").mocapid[0]
     for _ in range(SETTLE_STEPS):
         data.mocap_pos[mocap] = hand_init_pos

@@ -47,7 +47,7 @@ class TrainConfig:
 
     task_set: str = "ML1:reach-v3"
     seed: int = 0
-    iterations: int = 100
+    iterations: int = 80
     checkpoint_every: int = 10
     out_dir: Path = Path("runs/maml")
     resume: bool = False

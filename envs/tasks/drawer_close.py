@@ -6,14 +6,13 @@ from envs import rewards, scene
 from envs.base import SawyerEnv
 
 DRAWER_QPOS = 9  # the drawer's slide along y (0 closed, -0.16 fully open)
-DRAWER_DEFAULT = (0.0, 0.9, 0.0)
 TARGET_RADIUS = 0.05  # the base class's; drawer-close's own 0.04 is unused by Meta-World
 
-# The drawer case (`drawer`) is a mocap fixture placed per task. The fingers touch the drawer's front
+# The drawer case (`drawer`) is a fixture placed per task (its `body_pos`). The fingers touch the drawer's front
 # panel and the handle bar; the case, the drawer's other panels and the handle posts are visual (the
 # slide's limits keep the drawer in its case).
 DRAWER_BODIES = """
-    <body name="drawer" mocap="true" pos="0 0.9 0">
+    <body name="drawer" pos="0 0.9 0">
       <body name="drawercase_link" pos="0 0 0.084">
         <geom type="box" pos="0 0 0.076" size="0.102 0.1 0.008" rgba="0.4 0.3 0.2 1" contype="0" conaffinity="0"/>
         <geom type="box" pos="-0.11 0 0" size="0.008 0.1 0.084" rgba="0.4 0.3 0.2 1" contype="0" conaffinity="0"/>
@@ -43,9 +42,6 @@ class DrawerCloseV3(SawyerEnv):
         return scene.SceneSpec(
             name=self.name, bodies=DRAWER_BODIES, pairs=scene.finger_pairs("drawer_front", "drawer_handle")
         )
-
-    def fixture_defaults(self):
-        return {"drawer": DRAWER_DEFAULT}
 
     def layout(self, rand_vec, settled_qpos):
         qpos = settled_qpos.at[DRAWER_QPOS].set(-0.15)  # pulled out

@@ -6,14 +6,13 @@ from envs import rewards, scene
 from envs.base import SawyerEnv
 
 HANDLE_QPOS = 9  # the handle's vertical slide
-BOX_DEFAULT = (0.0, 0.88, 0.0)
 
-# The housing (`box` -> `hdlprs`) is a mocap fixture placed per task; the handle slides on it. The
+# The housing (`box` -> `hdlprs`) is a fixture placed per task (its `body_pos`); the handle slides on it. The
 # grip cylinder (r 2.2 cm, half-length 7 cm along x) is a capsule of the same radius and straight length
 # for the fingers (MJX has no box-cylinder collision); the housing's hulls are visual (out of reach of
 # the fingers in front of and below the handle).
 HANDLE_BODIES = """
-    <body name="box" mocap="true" pos="0 0.88 0">
+    <body name="box" pos="0 0.88 0">
       <geom type="box" pos="0 0.006 0.104" size="0.06 0.09 0.1" rgba="0.3 0.3 0.3 1" contype="0" conaffinity="0"/>
       <site name="goalPress" pos="0 -0.216 0.075" size="0.005"/>
       <site name="goalPull" pos="0 -0.216 0.172" size="0.005"/>
@@ -45,9 +44,6 @@ class HandlePullV3(SawyerEnv):
         return scene.SceneSpec(
             name=self.name, bodies=HANDLE_BODIES, pairs=scene.finger_pairs("handle_lever", "handle_grip")
         )
-
-    def fixture_defaults(self):
-        return {"box": BOX_DEFAULT}
 
     def layout(self, rand_vec, settled_qpos):
         qpos = settled_qpos.at[HANDLE_QPOS].set(-0.1)  # handle fully down

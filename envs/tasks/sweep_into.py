@@ -35,7 +35,12 @@ class SweepIntoV3(SawyerEnv):
         return rand_vec[0:2], np.asarray(HOLE_CENTRE[:2])
 
     def scene_spec(self):
-        pairs = tuple((piece, "objGeom") for piece in TABLE_PIECES) + scene.finger_pairs("objGeom")
+        # The fingers reach the raised surface (z 0.05 = the mocap floor) and rest on it, as in Meta-World.
+        pairs = (
+            tuple((piece, "objGeom") for piece in TABLE_PIECES)
+            + scene.finger_pairs("objGeom")
+            + scene.finger_pairs("table_top")
+        )
         return scene.SceneSpec(name=self.name, bodies=CUBE_BODY, pairs=pairs, table="hole")
 
     def layout(self, rand_vec, settled_qpos):

@@ -1,0 +1,130 @@
+"""Env-step throughput of the MJX Meta-World envs: per task and for a mixed batch of all families.
+
+Each measurement is one jitted `lax.scan` of `--steps` steps of `envs.VectorEnv.step` with the
+benchmarks' random-action stream (uniform in [-1, 1], see `common.action_stream`), run in its own
+subprocess (so peak memory is per measurement and a hang is killed after `--timeout`):
+
+  vmap     one device; the batch is one `vmap` (or, with --chunk, `lax.map` over vmapped chunks)
+  sharded  `--devices` host CPU devices (the subprocess gets
+           XLA_FLAGS=--xla_force_host_platform_device_count=N); the batch axis is sharded over a 1-D
+           mesh (`NamedSharding` + `shard_map`), each device running the vmap variant on its share.
+           On a GPU machine it uses that many GPUs, if present.
+
+Reported: env-steps/s (median and best of `--repeats` timed runs after one warm-up run), physics
+steps/s (x5 substeps), trace+lower and XLA compile time (excluded from the rates), peak memory
+(ru_maxrss on CPU, the allocator's peak on GPU). A mixed batch holds every family of
+`envs.TASK_NAMES` with the same number of envs each; batch sizes are rounded up to a multiple of
+(families x devices) and, with --chunk, of the chunk; the table shows the size actually run.
+
+Examples:
+  python benchmarks/env_throughput.py --out /tmp/cpu.json
+  python benchmarks/env_throughput.py --tasks mixed --batch-sizes 448,512,1024,4096 --variants vmap
+  python benchmarks/env_throughput.py --tasks mixed --batch-sizes 8192,32768,131072 --variants vmap --steps 100
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import common
+
+MIXED = "mixed"
+DEFAULT_CHUNK = 0  # envs per lax.map chunk and device; 0 = vmap the whole per-device batch
+
+
+def plan(n_families: int, requested: int, n_devices: int, chunk: int) -> tuple[int, int]:
+    """(batch size actually run, block size) for a requested batch: see the module docstring."""
+    unit = n_families * n_devices
+    batch = math.ceil(requested / unit) * unit
+    local = batch // n_devices
+    if chunk and local > chunk:
+        block = math.ceil(chunk / n_families) * n_families
+        return math.ceil(local / block) * block * n_devices, block
+    return batch, local
+
+
+def worker(spec: dict) -> dict:
+    """Runs one measurement in this process (called through `--worker`)."""
+    import jax
+
+    n_devices = spec["devices"]
+    if len(jax.devices()) < n_devices:
+        return {"error": f"needs {n_devices} devices; {jax.devices()[0].platform} has {len(jax.devices())}"}
+    load_before = common.load_average()
+    program = common.SteppingProgram(tuple(spec["families"]), spec["batch"], spec["steps"], n_devices, spec["block"])
+    result = program.measure(spec["repeats"])
+    return {**result, "load_before": load_before, "load_after": common.load_average(), "machine": common.machine_info()}
+
+
+def fmt_row(row: dict) -> str:
+    if "error" in row:
+        rate = f"{'-':>12} {'-':>12} {'-':>9} {'-':>8} {'-':>8}  {row['error']}"
+    else:
+        rate = (
+            f"{row['env_steps_per_s']:12.0f} {row['physics_steps_per_s']:12.0f} {row['compile_s']:9.1f} "
+            f"{row['peak_memory_bytes'] / 2**20:8.0f} {row['block']:8d}  load {row['load_before']}"
+        )
+    return f"{row['task']:<24} {row['variant']:<8} {row['batch']:>7} {rate}"
+
+
+HEADER = f"{'task':<24} {'variant':<8} {'batch':>7} {'env-steps/s':>12} {'phys-steps/s':>12} {'compile_s':>9} {'peak_MB':>8} {'chunk':>8}"
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__.split("\n\n", 1)[1])
+    parser.add_argument("--tasks", default=",".join((*common.envs.TASK_NAMES, MIXED)), help=f"comma-separated task names and/or '{MIXED}' (default: every task and mixed)")
+    parser.add_argument("--batch-sizes", default="1,4,16,64,256,1024,4096", help="comma-separated batch sizes")
+    parser.add_argument("--variants", default="vmap,sharded", help="comma-separated: vmap, sharded")
+    parser.add_argument("--devices", type=int, default=2, help="devices of the sharded variant (CPU: host devices)")
+    parser.add_argument("--chunk", type=int, default=DEFAULT_CHUNK, help="envs per lax.map chunk per device (0: whole batch in one vmap)")
+    parser.add_argument("--steps", type=int, default=50, help="env steps per timed scan")
+    parser.add_argument("--repeats", type=int, default=3, help="timed runs per measurement (after one warm-up)")
+    parser.add_argument("--timeout", type=float, default=420.0, help="seconds per measurement before its process is killed")
+    parser.add_argument("--out", type=Path, help="write all results as JSON here")
+    parser.add_argument("--worker", help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+
+    if args.worker:
+        spec = json.loads(args.worker)
+        try:
+            common.emit_result(worker(spec))
+        except Exception as err:  # noqa: BLE001  (reported to the parent as a row)
+            common.emit_result({"error": f"{type(err).__name__}: {err}"[:300]})
+        return
+
+    tasks = [t.strip() for t in args.tasks.split(",") if t.strip()]
+    for t in tasks:
+        if t != MIXED:
+            common.envs.registry.check_name(t)
+    sizes = [int(b) for b in args.batch_sizes.split(",")]
+    variants = [v.strip() for v in args.variants.split(",")]
+    if set(variants) - {"vmap", "sharded"}:
+        parser.error(f"unknown variant in {variants}; allowed: vmap, sharded")
+
+    rows, machine = [], None
+    print(HEADER, flush=True)
+    for task in tasks:
+        families = tuple(common.envs.TASK_NAMES) if task == MIXED else (task,)
+        for variant in variants:
+            n_devices = args.devices if variant == "sharded" else 1
+            flags = f"--xla_force_host_platform_device_count={n_devices}" if variant == "sharded" else ""
+            for requested in sizes:
+                batch, block = plan(len(families), requested, n_devices, args.chunk)
+                spec = {"families": families, "batch": batch, "block": block, "devices": n_devices, "steps": args.steps, "repeats": args.repeats}
+                start = time.perf_counter()
+                result = common.run_worker(Path(__file__), spec, args.timeout, flags)
+                machine = result.pop("machine", machine)
+                row = {"task": task, "variant": variant, "requested_batch": requested, **spec, **result, "wall_s": time.perf_counter() - start}
+                rows.append(row)
+                print(fmt_row(row), flush=True)
+                if args.out:
+                    args.out.write_text(json.dumps({"machine": machine, "command": " ".join(sys.argv), "rows": rows}, indent=1))
+
+
+if __name__ == "__main__":
+    main()

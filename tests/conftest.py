@@ -1,0 +1,44 @@
+"""Shared test setup: one compiled reset/step per task family for the whole session.
+
+MJX compiles take 10-60 s each on a 2-core CPU, so every env test draws its jitted functions from the
+session-scoped `family_env` cache, and JAX's persistent compilation cache keeps them across runs
+(`MJX_MAML_JAX_CACHE`, default ~/.cache/mjx_maml/jax).
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+from pathlib import Path
+
+import envs  # noqa: F401  (sets the XLA CPU flags before JAX initialises)
+import jax
+import pytest
+
+jax.config.update(
+    "jax_compilation_cache_dir",
+    os.environ.get("MJX_MAML_JAX_CACHE", str(Path.home() / ".cache" / "mjx_maml" / "jax")),
+)
+jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
+
+BATCH = 20  # tasks per family in the env tests (the scripted-policy test uses 20 variants)
+
+
+class FamilyEnv:
+    """A family's VectorEnv of BATCH envs with its jitted reset and step (compiled once per session)."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        self.vector = envs.VectorEnv((name,), BATCH)
+        self.reset = jax.jit(self.vector.reset)
+        self.step = jax.jit(self.vector.step)
+
+
+@functools.lru_cache(maxsize=None)
+def family_env(name: str) -> FamilyEnv:
+    return FamilyEnv(name)
+
+
+@pytest.fixture(scope="session")
+def get_family_env():
+    return family_env

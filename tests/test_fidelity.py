@@ -1,0 +1,125 @@
+"""Fidelity to the real Meta-World v3 (metaworld 3.1.1), against data recorded from it.
+
+`tests/data/metaworld/` was written by `scripts/record_metaworld_reference.py` in a separate venv with
+the real Meta-World (it cannot share this venv's mujoco). The scripted-policy test uses
+`metaworld.policies`, the pure-numpy expert policies that import with any mujoco.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import envs
+from envs import benchmarks, registry
+from envs.core import sanitize_action
+from tests.conftest import BATCH
+
+DATA = Path(__file__).parent / "data" / "metaworld"
+POLICIES = {
+    "reach-v3": "SawyerReachV3Policy",
+    "push-v3": "SawyerPushV3Policy",
+    "sweep-into-v3": "SawyerSweepIntoV3Policy",
+    "handle-pull-v3": "SawyerHandlePullV3Policy",
+    "drawer-close-v3": "SawyerDrawerCloseV3Policy",
+    "pick-place-v3": "SawyerPickPlaceV3Policy",
+    "door-open-v3": "SawyerDoorOpenV3Policy",
+    "drawer-open-v3": "SawyerDrawerOpenV3Policy",
+    "button-press-v3": "SawyerButtonPressV3Policy",
+    "window-open-v3": "SawyerWindowOpenV3Policy",
+    "sweep-v3": "SawyerSweepV3Policy",
+    "coffee-push-v3": "SawyerCoffeePushV3Policy",
+    "button-press-topdown-v3": "SawyerButtonPressTopdownV3Policy",
+    "lever-pull-v3": "SawyerLeverPullV3Policy",
+    "peg-insert-side-v3": "SawyerPegInsertionSideV3Policy",
+    "basketball-v3": "SawyerBasketballV3Policy",
+    "door-close-v3": "SawyerDoorCloseV3Policy",
+    "shelf-place-v3": "SawyerShelfPlaceV3Policy",
+}
+
+
+def reference(name: str) -> dict[str, np.ndarray]:
+    with np.load(DATA / f"{name}.npz") as data:
+        return dict(data)
+
+
+def _episode_constants(ref: dict[str, np.ndarray], env) -> dict[str, np.ndarray]:
+    """The recorded per-episode constants the task's reward reads, under our names."""
+    names = ("target_pos", "obj_init_pos", "init_tcp", "hand_init_pos", *env.reference_episode_keys)
+    return {k: ref[k] for k in names}
+
+
+@pytest.mark.parametrize("name", envs.TASK_NAMES)
+def test_reward_and_success_match_recorded_metaworld(name):
+    """Same inputs (clipped obs, action, live tcp/pads/qpos, episode constants) -> same reward/success."""
+    ref, env = reference(name), envs.make(name)
+
+    def step_reward(obs, action, live, episode):
+        return env.reward(obs, sanitize_action(action), live, episode)
+
+    live = {"tcp": ref["tcp"], "left_pad": ref["left_pad"], "right_pad": ref["right_pad"], "qpos": ref["qpos"]}
+    live.update(env.reference_live(ref))
+    per_episode = jax.vmap(step_reward, in_axes=(0, 0, 0, None))
+    reward, success = jax.jit(jax.vmap(per_episode))(ref["obs"], ref["action"], live, _episode_constants(ref, env))
+    assert ref["success"].any(), "the reference data must cover successful steps"
+    np.testing.assert_allclose(np.asarray(reward), ref["reward"], atol=1e-3, rtol=0)
+    np.testing.assert_array_equal(np.asarray(success), ref["success"])
+
+
+@pytest.mark.parametrize("name", envs.TASK_NAMES)
+def test_reset_places_objects_and_goal_like_metaworld(name):
+    ref, env = reference(name), envs.make(name)
+    tasks = envs.make_tasks(name, ref["rand_vec"], goal_observable=True)
+    n = ref["rand_vec"].shape[0]
+    state = jax.jit(jax.vmap(env.reset))(jax.random.split(jax.random.PRNGKey(0), n), tasks)
+    obs = np.asarray(state.obs)
+    np.testing.assert_allclose(obs[:, 0:3], ref["reset_obs"][:, 0:3], atol=1e-3)  # settled hand
+    np.testing.assert_allclose(obs[:, 4:7], ref["reset_obs"][:, 4:7], atol=2e-3)  # object point
+    np.testing.assert_allclose(obs[:, 36:39], ref["reset_obs"][:, 36:39], atol=2e-3)  # goal
+    np.testing.assert_allclose(np.asarray(state.info["episode"]["target_pos"]), ref["target_pos"], atol=2e-3)
+
+
+def test_hand_follows_recorded_metaworld_trajectory():
+    """Mocap control without contacts (reach): the hand stays within 2 mm of Meta-World's for 100 steps."""
+    ref, env = reference("reach-v3"), envs.make("reach-v3")
+    n = ref["rand_vec"].shape[0]
+    state = jax.jit(jax.vmap(env.reset))(jax.random.split(jax.random.PRNGKey(0), n), envs.make_tasks("reach-v3", ref["rand_vec"], True))
+    step = jax.jit(jax.vmap(env.step))
+    for t in range(100):
+        state = step(state, jnp.asarray(ref["action"][:, t], jnp.float32))
+        np.testing.assert_allclose(np.asarray(state.obs[:, 0:3]), ref["obs"][:, t, 0:3], atol=2e-3)
+
+
+@pytest.mark.parametrize("name", envs.TASK_NAMES)
+def test_scripted_policy_succeeds_on_90_percent_of_20_tasks(get_family_env, name):
+    """Meta-World's expert (goal observable) on 20 sampled variants; real Meta-World: see scripted_success.json."""
+    import metaworld.policies
+
+    policy = getattr(metaworld.policies, POLICIES[name])()
+    fam = get_family_env(name)
+    state = fam.reset(jax.random.PRNGKey(1), envs.sample_tasks(jax.random.PRNGKey(0), name, BATCH, goal_observable=True))
+    succeeded = np.zeros(BATCH, bool)
+    for _ in range(envs.EPISODE_LENGTH):
+        actions = np.stack([policy.get_action(o) for o in np.asarray(state.obs, np.float64)])
+        state = fam.step(state, jnp.asarray(actions, jnp.float32))
+        succeeded |= np.asarray(state.info["success"]) > 0
+        if succeeded.all():
+            break
+    real = json.loads((DATA / "scripted_success.json").read_text())
+    assert succeeded.mean() >= 0.9, f"{name}: {succeeded.mean():.0%} (real Meta-World: {real['tasks'][name]['success_rate']:.0%})"
+
+
+@pytest.mark.parametrize("name", envs.TASK_NAMES)
+@pytest.mark.parametrize("seed", [0, 42])
+def test_ml1_task_vectors_equal_metaworld(name, seed):
+    with np.load(DATA / "tasksets.npz") as sets:
+        train, test = sets[f"ML1/{name}/seed{seed}/train"], sets[f"ML1/{name}/seed{seed}/test"]
+    task_set = benchmarks.ml1(name, seed)
+    k = len(registry.family_class(name).rand_low)
+    np.testing.assert_allclose(np.asarray(task_set.train_tasks.rand_vec)[:, :k], train, atol=1e-7)
+    np.testing.assert_allclose(np.asarray(task_set.test_tasks.rand_vec)[:, :k], test, atol=1e-7)
