@@ -14,7 +14,9 @@ Reported: env-steps/s (median and best of `--repeats` timed runs after one warm-
 steps/s (x5 substeps), trace+lower and XLA compile time (excluded from the rates), peak memory
 (ru_maxrss on CPU, the allocator's peak on GPU). A mixed batch holds every family of
 `envs.TASK_NAMES` with the same number of envs each; batch sizes are rounded up to a multiple of
-(families x devices) and, with --chunk, of the chunk; the table shows the size actually run.
+(families x devices) and, when chunked, of the chunk; the table shows the size actually run.
+On CPU the per-device batch is stepped in `lax.map` chunks of 128 envs by default (`--chunk`):
+one vmap over >= 448 envs deadlocks XLA:CPU (RESULTS.md, "batch-size cliff").
 
 Examples:
   python benchmarks/env_throughput.py --out /tmp/cpu.json
@@ -34,7 +36,10 @@ from pathlib import Path
 import common
 
 MIXED = "mixed"
-DEFAULT_CHUNK = 0  # envs per lax.map chunk and device; 0 = vmap the whole per-device batch
+# Envs per lax.map chunk and device on CPU. XLA:CPU (jax 0.10.2) deadlocks executing the scanned step
+# of one vmap over >= 448 envs (see RESULTS.md, "batch-size cliff"); chunks of 128 run at any size.
+CPU_CHUNK = 128
+AUTO = -1
 
 
 def plan(n_families: int, requested: int, n_devices: int, chunk: int) -> tuple[int, int]:
@@ -48,6 +53,11 @@ def plan(n_families: int, requested: int, n_devices: int, chunk: int) -> tuple[i
     return batch, local
 
 
+def resolve_chunk(chunk: int, platform: str) -> int:
+    """--chunk auto: CPU_CHUNK on CPU, no chunking on accelerators."""
+    return (CPU_CHUNK if platform == "cpu" else 0) if chunk == AUTO else chunk
+
+
 def worker(spec: dict) -> dict:
     """Runs one measurement in this process (called through `--worker`)."""
     import jax
@@ -55,10 +65,13 @@ def worker(spec: dict) -> dict:
     n_devices = spec["devices"]
     if len(jax.devices()) < n_devices:
         return {"error": f"needs {n_devices} devices; {jax.devices()[0].platform} has {len(jax.devices())}"}
+    families = tuple(spec["families"])
+    chunk = resolve_chunk(spec["chunk"], jax.devices()[0].platform)
+    batch, block = plan(len(families), spec["requested_batch"], n_devices, chunk)
     load_before = common.load_average()
-    program = common.SteppingProgram(tuple(spec["families"]), spec["batch"], spec["steps"], n_devices, spec["block"])
+    program = common.SteppingProgram(families, batch, spec["steps"], n_devices, block)
     result = program.measure(spec["repeats"])
-    return {**result, "load_before": load_before, "load_after": common.load_average(), "machine": common.machine_info()}
+    return {**result, "batch": batch, "block": block, "load_before": load_before, "load_after": common.load_average(), "machine": common.machine_info()}
 
 
 def fmt_row(row: dict) -> str:
@@ -81,7 +94,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--batch-sizes", default="1,4,16,64,256,1024,4096", help="comma-separated batch sizes")
     parser.add_argument("--variants", default="vmap,sharded", help="comma-separated: vmap, sharded")
     parser.add_argument("--devices", type=int, default=2, help="devices of the sharded variant (CPU: host devices)")
-    parser.add_argument("--chunk", type=int, default=DEFAULT_CHUNK, help="envs per lax.map chunk per device (0: whole batch in one vmap)")
+    parser.add_argument("--chunk", type=int, default=AUTO, help=f"envs per lax.map chunk per device (0: whole batch in one vmap; default: {CPU_CHUNK} on CPU, 0 on GPU)")
     parser.add_argument("--steps", type=int, default=50, help="env steps per timed scan")
     parser.add_argument("--repeats", type=int, default=3, help="timed runs per measurement (after one warm-up)")
     parser.add_argument("--timeout", type=float, default=420.0, help="seconds per measurement before its process is killed")
@@ -114,12 +127,11 @@ def main(argv: list[str] | None = None) -> None:
             n_devices = args.devices if variant == "sharded" else 1
             flags = f"--xla_force_host_platform_device_count={n_devices}" if variant == "sharded" else ""
             for requested in sizes:
-                batch, block = plan(len(families), requested, n_devices, args.chunk)
-                spec = {"families": families, "batch": batch, "block": block, "devices": n_devices, "steps": args.steps, "repeats": args.repeats}
+                spec = {"families": families, "requested_batch": requested, "chunk": args.chunk, "devices": n_devices, "steps": args.steps, "repeats": args.repeats}
                 start = time.perf_counter()
                 result = common.run_worker(Path(__file__), spec, args.timeout, flags)
                 machine = result.pop("machine", machine)
-                row = {"task": task, "variant": variant, "requested_batch": requested, **spec, **result, "wall_s": time.perf_counter() - start}
+                row = {"task": task, "variant": variant, "batch": requested, "block": 0, **spec, **result, "wall_s": time.perf_counter() - start}
                 rows.append(row)
                 print(fmt_row(row), flush=True)
                 if args.out:

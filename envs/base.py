@@ -60,6 +60,7 @@ class SawyerEnv:
       goal_low, goal_high: `goal_space` bounds (clip obs[36:39] when the goal is observable).
       hand_init_pos: (3,) settle target of the hand.
       min_object_goal_xy: Meta-World's rejection threshold between rand[0:2] and rand[3:5] (0: none).
+      mocap_low: (3,) lower bound of the mocap target (Meta-World's hand_low; lever-pull lowers z).
     """
 
     name: ClassVar[str]
@@ -69,6 +70,7 @@ class SawyerEnv:
     goal_high: ClassVar[tuple[float, float, float]]
     hand_init_pos: ClassVar[tuple[float, float, float]] = (0.0, 0.6, 0.2)
     min_object_goal_xy: ClassVar[float] = 0.0
+    mocap_low: ClassVar[tuple[float, float, float]] = tuple(MOCAP_LOW)
 
     observation_size = OBS_SIZE
     action_size = ACTION_SIZE
@@ -218,7 +220,7 @@ class SawyerEnv:
         """One Meta-World step: mocap increment, 5 physics substeps, observation, reward (spec 1.4)."""
         action = sanitize_action(action)
         data = state.data
-        target = jnp.clip(data.mocap_pos[0] + action[:3] * ACTION_SCALE, MOCAP_LOW, MOCAP_HIGH)
+        target = jnp.clip(data.mocap_pos[0] + action[:3] * ACTION_SCALE, np.asarray(self.mocap_low), MOCAP_HIGH)
         data = data.replace(mocap_pos=target[None], ctrl=jnp.array([action[3], -action[3]]))
         model = self._model(state.info["body_pos"])
         data = jax.lax.fori_loop(0, scene.FRAME_SKIP, lambda _, d: mjx.step(model, d), data)

@@ -11,18 +11,28 @@ import numpy as np
 
 from envs.base import SawyerEnv
 from envs.core import RAND_VEC_SIZE, Task
+from envs.tasks.button_press import ButtonPressV3
+from envs.tasks.button_press_topdown import ButtonPressTopdownV3
+from envs.tasks.coffee_push import CoffeePushV3
+from envs.tasks.door_close import DoorCloseV3
 from envs.tasks.door_open import DoorOpenV3
 from envs.tasks.drawer_close import DrawerCloseV3
+from envs.tasks.drawer_open import DrawerOpenV3
 from envs.tasks.handle_pull import HandlePullV3
+from envs.tasks.lever_pull import LeverPullV3
 from envs.tasks.pick_place import PickPlaceV3
 from envs.tasks.push import PushV3
 from envs.tasks.reach import ReachV3
+from envs.tasks.sweep import SweepV3
 from envs.tasks.sweep_into import SweepIntoV3
+from envs.tasks.window_open import WindowOpenV3
 
 _FAMILIES: dict[str, type[SawyerEnv]] = {
     cls.name: cls for cls in (
         ReachV3, PushV3, SweepIntoV3, HandlePullV3, DrawerCloseV3,
-        PickPlaceV3, DoorOpenV3,
+        PickPlaceV3, DoorOpenV3, DrawerOpenV3, ButtonPressV3, WindowOpenV3,
+        SweepV3, CoffeePushV3, ButtonPressTopdownV3, LeverPullV3,
+        DoorCloseV3,
     )
 }
 TASK_NAMES: tuple[str, ...] = tuple(_FAMILIES)

@@ -43,6 +43,39 @@ def linear_features(obs: jax.Array) -> jax.Array:
     return jnp.concatenate([o, o**2, t, t**2, t**3, jnp.ones_like(t)], axis=-1)
 
 
+def solve_spd(matrix: jax.Array, rhs: jax.Array) -> jax.Array:
+    """Solves `matrix @ x = rhs` for a symmetric positive-definite (F, F) matrix, in plain XLA ops.
+
+    A column-by-column Cholesky factorisation and two triangular sweeps (O(F^3), F = 82 here). It
+    replaces `jnp.linalg.solve`, whose batched LAPACK kernel on CPU splits the batch over XLA's
+    intra-op thread pool and waits on it from a pool thread: with the meta-batch split over host
+    devices both devices' LU calls wait on each other's pool threads and the process deadlocks
+    (measured on the 2-core CI machine with 2 host devices).
+    Non-positive pivots give NaN, which the caller treats like LAPACK's singular-matrix failure.
+    """
+    n = matrix.shape[0]
+    index = jnp.arange(n)
+
+    def column(j, lower):
+        row = lower[j]
+        pivot = jnp.sqrt(matrix[j, j] - jnp.sum(jnp.where(index < j, row * row, 0.0)))
+        below = (matrix[:, j] - jnp.sum(jnp.where(index[None, :] < j, lower * row[None, :], 0.0), axis=1)) / pivot
+        new_column = jnp.where(index > j, below, jnp.where(index == j, pivot, 0.0))
+        return lower.at[:, j].set(new_column)
+
+    lower = jax.lax.fori_loop(0, n, column, jnp.zeros_like(matrix))
+
+    def forward(i, y):
+        return y.at[i].set((rhs[i] - jnp.sum(jnp.where(index < i, lower[i] * y, 0.0))) / lower[i, i])
+
+    def backward(k, x):
+        i = n - 1 - k
+        return x.at[i].set((y[i] - jnp.sum(jnp.where(index > i, lower[:, i] * x, 0.0))) / lower[i, i])
+
+    y = jax.lax.fori_loop(0, n, forward, jnp.zeros_like(rhs))
+    return jax.lax.fori_loop(0, n, backward, jnp.zeros_like(rhs))
+
+
 def fit_linear_baseline(features: jax.Array, returns: jax.Array, reg: float = 1e-5) -> jax.Array:
     """Ridge regression of returns on features, retried with 10x larger reg while it is not finite.
 
@@ -56,7 +89,7 @@ def fit_linear_baseline(features: jax.Array, returns: jax.Array, reg: float = 1e
     gram = features.T @ features
     rhs = features.T @ returns
     regs = reg * 10.0 ** jnp.arange(5, dtype=features.dtype)
-    solutions = jax.vmap(lambda r: jnp.linalg.solve(gram + r * jnp.eye(gram.shape[0], dtype=gram.dtype), rhs))(regs)
+    solutions = jax.vmap(lambda r: solve_spd(gram + r * jnp.eye(gram.shape[0], dtype=gram.dtype), rhs))(regs)
     finite = jnp.all(jnp.isfinite(solutions), axis=1)
     return jnp.where(finite.any(), solutions[jnp.argmax(finite)], 0.0)
 

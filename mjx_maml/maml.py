@@ -12,6 +12,13 @@ One meta-iteration (`MetaLearner.meta_iteration`, a single jitted function):
 
 All inner steps reuse the pre-adaptation data, with the sampling log-probs as the ratio's
 denominator; each outer epoch recomputes phi(theta) from that stored data.
+
+Scale-out: the meta-batch is split over the devices of a 1-D `jax.sharding.Mesh` (axis "batch")
+with `jax.shard_map`: every device gets `meta_batch_size / n_devices` tasks of every family (so each
+device's env batch is family-major), theta and Adam's state are replicated, and the meta-gradient is
+averaged across devices (`lax.pmean`) before the replicated Adam step. Tasks and per-task noise keys
+are drawn for the whole meta-batch first, so any device count computes the same meta-iteration.
+The mesh may span several hosts (`jax.distributed`).
 """
 
 from __future__ import annotations
@@ -21,12 +28,26 @@ from typing import Any, Callable, NamedTuple, Protocol
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 import optax
 from flax import struct
+from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from mjx_maml import advantages, losses
 from mjx_maml.policy import GaussianMLP, gaussian_log_prob
 from mjx_maml.rollout import Trajectory, VectorEnv, episode_stats, rollout
+
+
+BATCH_AXIS = "batch"
+
+
+def device_mesh(n_devices: int | None = None) -> Mesh:
+    """A 1-D mesh over the first `n_devices` of `jax.devices()` (all of them, every host's, by default)."""
+    devices = jax.devices()
+    n = len(devices) if n_devices is None else n_devices
+    if not 1 <= n <= len(devices):
+        raise ValueError(f"n_devices must be in [1, {len(devices)}] (the devices JAX sees); got {n_devices}")
+    return Mesh(np.asarray(devices[:n]), (BATCH_AXIS,))
 
 
 class TaskSet(Protocol):
@@ -114,7 +135,7 @@ class MetaLearner(NamedTuple):
       adapt: `(theta, traj, adv) -> phi` batched over the task axis (for evaluation and tests).
       meta_loss: `(theta, pre, pre_adv, post, post_adv) -> scalar` whose grad is the meta-gradient.
       policy: the flax module.
-      env_steps_per_iteration: pre- plus post-adaptation env steps of one meta-iteration.
+      env_steps_per_iteration: pre- plus post-adaptation env steps of one meta-iteration (all devices).
     """
 
     init: Callable
@@ -125,15 +146,30 @@ class MetaLearner(NamedTuple):
     env_steps_per_iteration: int
 
 
-def make_meta_learner(config: MAMLConfig, env: VectorEnv, task_set: TaskSet) -> MetaLearner:
-    """Builds the trainer for `env`, which must step all meta_batch_size * episodes_per_task envs of
-    every family of `task_set.train_families` at once (family-major)."""
+def make_meta_learner(config: MAMLConfig, env: VectorEnv, task_set: TaskSet, mesh: Mesh | None = None) -> MetaLearner:
+    """Builds the trainer.
+
+    Args:
+      config: hyper-parameters.
+      env: one device's batch env: it steps (meta_batch_size / n_devices) * episodes_per_task envs of
+        every family of `task_set.train_families` at once (family-major).
+      task_set: where tasks are sampled from.
+      mesh: devices the meta-batch is split over (default: the first device alone).
+    """
+    mesh = device_mesh(1) if mesh is None else mesh
+    n_devices = mesh.devices.size
+    if config.meta_batch_size % n_devices:
+        raise ValueError(
+            f"meta_batch_size {config.meta_batch_size} does not divide over {n_devices} devices; "
+            f"use a multiple of {n_devices}"
+        )
     n_families = len(task_set.train_families)
-    n_tasks = n_families * config.meta_batch_size
+    local_tasks_per_family = config.meta_batch_size // n_devices
+    n_tasks = n_families * local_tasks_per_family  # per device
     if env.batch_size != n_tasks * config.episodes_per_task:
         raise ValueError(
-            f"env.batch_size {env.batch_size} != families ({n_families}) x meta_batch_size "
-            f"({config.meta_batch_size}) x episodes_per_task ({config.episodes_per_task})"
+            f"env.batch_size {env.batch_size} != families ({n_families}) x meta_batch_size / devices "
+            f"({local_tasks_per_family}) x episodes_per_task ({config.episodes_per_task})"
         )
     if config.horizon > env.episode_length:
         raise ValueError(f"horizon {config.horizon} exceeds the env's episode_length {env.episode_length}")
@@ -179,27 +215,30 @@ def make_meta_learner(config: MAMLConfig, env: VectorEnv, task_set: TaskSet) -> 
         params = policy.init(init_rng, jnp.zeros((env.observation_size,), jnp.float32))
         return TrainState(params, optimizer.init(params), rng, jnp.zeros((), jnp.int32))
 
-    def meta_iteration(train_state: TrainState, rng: jax.Array):
-        task_rng, pre_rng, post_rng = jax.random.split(rng, 3)
-        tasks = task_set.sample(task_rng, "train", config.meta_batch_size)
-        env_tasks = jax.tree.map(lambda x: jnp.repeat(x, config.episodes_per_task, axis=0), tasks)
-        theta = train_state.params
-        theta_per_task = jax.tree.map(lambda x: jnp.broadcast_to(x, (n_tasks,) + x.shape), theta)
+    def device_major(x):
+        """(F * K, ...) family-major -> (D * F * K/D, ...): device blocks, each family-major."""
+        x = x.reshape((n_families, n_devices, local_tasks_per_family) + x.shape[1:])
+        return jnp.swapaxes(x, 0, 1).reshape((-1,) + x.shape[3:])
 
-        pre = rollout(env, policy.apply, theta_per_task, env_tasks, pre_rng, config.horizon)
+    def device_iteration(params, opt_state, tasks, pre_rngs, post_rngs):
+        """One device's share: its tasks' rollouts and adaptation; the gradient averaged over devices."""
+        env_tasks = jax.tree.map(lambda x: jnp.repeat(x, config.episodes_per_task, axis=0), tasks)
+        theta_per_task = jax.tree.map(lambda x: jnp.broadcast_to(x, (n_tasks,) + x.shape), params)
+        pre = rollout(env, policy.apply, theta_per_task, env_tasks, pre_rngs, config.horizon)
         pre_adv = task_advantages(pre)
-        phi = adapt(theta, pre, pre_adv)
-        post = rollout(env, policy.apply, phi, env_tasks, post_rng, config.horizon)
+        phi = adapt(params, pre, pre_adv)
+        post = rollout(env, policy.apply, phi, env_tasks, post_rngs, config.horizon)
         post_adv = task_advantages(post)
 
         def outer_epoch(carry, _):
             params, opt_state = carry
             loss, grads = jax.value_and_grad(meta_loss)(params, pre, pre_adv, post, post_adv)
+            loss, grads = jax.lax.pmean((loss, grads), BATCH_AXIS)
             updates, opt_state = optimizer.update(grads, opt_state, params)
             return (optax.apply_updates(params, updates), opt_state), (loss, optax.tree.norm(grads))
 
-        (params, opt_state), (loss, grad_norm) = jax.lax.scan(
-            outer_epoch, (theta, train_state.opt_state), None, length=config.outer_epochs
+        (new_params, opt_state), (loss, grad_norm) = jax.lax.scan(
+            outer_epoch, (params, opt_state), None, length=config.outer_epochs
         )
         pre_return, pre_success = episode_stats(pre)
         post_return, post_success = episode_stats(post)
@@ -209,18 +248,39 @@ def make_meta_learner(config: MAMLConfig, env: VectorEnv, task_set: TaskSet) -> 
             "pre_success": pre_success.mean(),
             "post_success": post_success.mean(),
             "post_success_per_family": post_success.reshape(n_families, -1).mean(-1),
-            "outer_loss": loss[0],
-            "grad_norm": grad_norm[0],
-            "policy_std": jnp.exp(theta["params"]["log_std"]).mean(),
         }
-        new_state = TrainState(params, opt_state, train_state.rng, train_state.iteration + 1)
-        return new_state, metrics
+        metrics = jax.lax.pmean(metrics, BATCH_AXIS)
+        metrics.update(outer_loss=loss[0], grad_norm=grad_norm[0], policy_std=jnp.exp(params["params"]["log_std"]).mean())
+        return new_params, opt_state, metrics
 
+    replicated, split = PartitionSpec(), PartitionSpec(BATCH_AXIS)
+    sharded_iteration = jax.shard_map(
+        device_iteration,
+        mesh=mesh,
+        in_specs=(replicated, replicated, split, split, split),
+        out_specs=(replicated, replicated, replicated),
+        # Outputs are replicated by construction (pmean'ed gradient and metrics, identical Adam steps);
+        # the env's scans carry device-invariant constants that the varying-axes checker would reject.
+        check_vma=False,
+    )
+
+    def meta_iteration(train_state: TrainState, rng: jax.Array):
+        task_rng, pre_rng, post_rng = jax.random.split(rng, 3)
+        tasks = task_set.sample(task_rng, "train", config.meta_batch_size)
+        n_all = n_families * config.meta_batch_size
+        pre_rngs, post_rngs = jax.random.split(pre_rng, n_all), jax.random.split(post_rng, n_all)
+        tasks, pre_rngs, post_rngs = jax.tree.map(device_major, (tasks, pre_rngs, post_rngs))
+        params, opt_state, metrics = sharded_iteration(train_state.params, train_state.opt_state, tasks, pre_rngs, post_rngs)
+        return TrainState(params, opt_state, train_state.rng, train_state.iteration + 1), metrics
+
+    # Train state and keys live replicated on the mesh, so every call sees the same input shardings
+    # (one compilation) and every host of a multi-host mesh holds the same theta.
+    on_mesh = NamedSharding(mesh, replicated)
     return MetaLearner(
-        init=init,
-        meta_iteration=jax.jit(meta_iteration),
+        init=jax.jit(init, out_shardings=on_mesh),
+        meta_iteration=jax.jit(meta_iteration, in_shardings=(on_mesh, on_mesh), out_shardings=on_mesh),
         adapt=adapt,
         meta_loss=meta_loss,
         policy=policy,
-        env_steps_per_iteration=2 * env.batch_size * config.horizon,
+        env_steps_per_iteration=2 * env.batch_size * n_devices * config.horizon,
     )

@@ -52,17 +52,19 @@ def rollout(
     apply_fn: Callable[[Any, jax.Array], tuple[jax.Array, jax.Array]],
     params: Any,
     tasks: Any,
-    rng: jax.Array,
+    task_rngs: jax.Array,
     horizon: int,
 ) -> Trajectory:
-    """Runs `horizon` steps of every env from a reset, each task with its own params.
+    """Runs `horizon` steps of every env from a reset, each task with its own params and noise.
 
     Args:
       env: the batch env; `env.batch_size` must equal N * E.
       apply_fn: `(params, obs (E, O)) -> (mean (E, A), log_std (A,))` for one task's params.
       params: policy params with a leading task axis N on every leaf.
       tasks: env tasks (batch_size,), each task repeated E times consecutively (jnp.repeat).
-      rng: PRNGKey for the reset and the action noise.
+      task_rngs: (N,) PRNGKeys, one per task: its action noise depends on nothing else, so a batch
+        split over devices samples exactly what the whole batch would. The env's reset gets the
+        first task's key (the Meta-World envs' reset is deterministic).
       horizon: steps per episode T.
 
     Returns:
@@ -70,19 +72,19 @@ def rollout(
     """
     n_tasks = jax.tree.leaves(params)[0].shape[0]
     episodes = env.batch_size // n_tasks
-    reset_rng, noise_rng = jax.random.split(rng)
-    state = env.reset(reset_rng, tasks)
+    state = env.reset(task_rngs[0], tasks)
+    step_rngs = jnp.swapaxes(jax.vmap(lambda key: jax.random.split(key, horizon))(task_rngs), 0, 1)  # (T, N)
 
-    def step(state, step_rng):
+    def step(state, rngs):
         obs = state.obs.reshape(n_tasks, episodes, -1)
         mean, log_std = jax.vmap(apply_fn)(params, obs)
-        action, logp = sample_action(step_rng, mean, log_std[:, None, :])
+        action, logp = jax.vmap(sample_action)(rngs, mean, log_std[:, None, :])
         state = env.step(state, jnp.clip(action, -1.0, 1.0).reshape(env.batch_size, -1))
         reward = state.reward.reshape(n_tasks, episodes)
         success = state.info["success"].reshape(n_tasks, episodes)
         return state, Trajectory(obs, action, logp, reward, success)
 
-    _, traj = jax.lax.scan(step, state, jax.random.split(noise_rng, horizon))
+    _, traj = jax.lax.scan(step, state, step_rngs)
     return jax.tree.map(lambda x: jnp.moveaxis(x, 0, 2), traj)
 
 

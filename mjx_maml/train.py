@@ -25,10 +25,15 @@ from tqdm import tqdm
 
 from mjx_maml import suites
 from mjx_maml.checkpoint import Checkpointer
-from mjx_maml.maml import MAMLConfig, make_meta_learner
+from mjx_maml.maml import MAMLConfig, device_mesh, make_meta_learner
 
 # Settings that do not change the numbers of a run; every other field must match on --resume.
-RESUMABLE_FIELDS = ("iterations", "checkpoint_every", "out_dir", "resume")
+# The device layout does not change the numbers either: the meta-batch splits the same way over any
+# device count (see mjx_maml.maml).
+RESUMABLE_FIELDS = (
+    "iterations", "checkpoint_every", "out_dir", "resume",
+    "devices", "cpu_devices", "coordinator_address", "num_processes", "process_id",
+)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -42,6 +47,13 @@ class TrainConfig:
       checkpoint_every: save a checkpoint every this many iterations (and after the last).
       out_dir: run directory.
       resume: continue from the newest checkpoint in out_dir.
+      devices: devices the meta-batch is split over (0: every device JAX sees, on every host).
+      cpu_devices: host CPU devices to create on a CPU-only machine
+        (`--xla_force_host_platform_device_count`; takes effect before JAX starts).
+      coordinator_address: host:port of process 0 for multi-host training (`jax.distributed`);
+        empty for a single process.
+      num_processes: number of processes in a multi-host run.
+      process_id: this process's index in a multi-host run (process 0 writes metrics and TensorBoard).
       maml: algorithm hyper-parameters.
     """
 
@@ -51,13 +63,24 @@ class TrainConfig:
     checkpoint_every: int = 10
     out_dir: Path = Path("runs/maml")
     resume: bool = False
+    devices: int = 0
+    cpu_devices: int = 1
+    coordinator_address: str = ""
+    num_processes: int = 1
+    process_id: int = 0
     maml: MAMLConfig = MAMLConfig(meta_batch_size=10, episodes_per_task=4, horizon=150, hidden_sizes=(100, 100))
 
     def __post_init__(self):
-        for name in ("iterations", "checkpoint_every"):
+        for name in ("iterations", "checkpoint_every", "cpu_devices", "num_processes"):
             value = getattr(self, name)
             if not isinstance(value, int) or value <= 0:
                 raise ValueError(f"{name} must be a positive integer; got {value!r}")
+        if self.devices < 0:
+            raise ValueError(f"devices must be >= 0 (0: all devices); got {self.devices}")
+        if not 0 <= self.process_id < self.num_processes:
+            raise ValueError(f"process_id must be in [0, num_processes={self.num_processes}); got {self.process_id}")
+        if self.num_processes > 1 and not self.coordinator_address:
+            raise ValueError("a multi-process run (num_processes > 1) needs --coordinator-address host:port")
 
 
 def config_json(config: TrainConfig) -> dict[str, Any]:
@@ -110,10 +133,19 @@ def train(config: TrainConfig) -> Path:
     elif metrics_path.exists() or (out / "checkpoints").exists():
         raise ValueError(f"{out} already holds a run; pass --resume to continue it or choose another --out-dir")
 
+    if config.num_processes > 1:
+        jax.distributed.initialize(config.coordinator_address, config.num_processes, config.process_id)
+    mesh = device_mesh(config.devices or None)
+    n_devices = mesh.devices.size
+    if config.maml.meta_batch_size % n_devices:
+        raise ValueError(
+            f"meta_batch_size {config.maml.meta_batch_size} does not divide over {n_devices} devices; "
+            f"use a multiple of {n_devices} or set --devices"
+        )
     suite = suites.resolve(config.task_set, config.seed)
     families = tuple(suite.task_set.train_families)
-    env = suite.make_env(families, config.maml.meta_batch_size * config.maml.episodes_per_task)
-    learner = make_meta_learner(config.maml, env, suite.task_set)
+    env = suite.make_env(families, config.maml.meta_batch_size // n_devices * config.maml.episodes_per_task)
+    learner = make_meta_learner(config.maml, env, suite.task_set, mesh)
     train_state = learner.init(jax.random.PRNGKey(config.seed))
 
     out.mkdir(parents=True, exist_ok=True)
@@ -130,7 +162,11 @@ def train(config: TrainConfig) -> Path:
     compile_s = time.perf_counter() - t0
     writer = SummaryWriter(str(out / "tb"), purge_step=start)
     bar = tqdm(total=config.iterations, initial=start, desc=f"MAML {config.task_set}", dynamic_ncols=True)
-    bar.write(f"compiled the meta-iteration in {compile_s:.1f} s; {learner.env_steps_per_iteration} env steps per iteration")
+    bar.write(
+        f"compiled the meta-iteration in {compile_s:.1f} s; {learner.env_steps_per_iteration} env steps "
+        f"per iteration over {n_devices} device(s)"
+    )
+    is_writer = config.process_id == 0
     with metrics_path.open("a") as metrics_file:
         for _ in range(start, config.iterations):
             t0 = time.perf_counter()
@@ -146,11 +182,12 @@ def train(config: TrainConfig) -> Path:
                 "time/iteration_s": iteration_s,
                 "time/env_steps_per_s": learner.env_steps_per_iteration / iteration_s,
             }
-            metrics_file.write(json.dumps(record) + "\n")
-            metrics_file.flush()
-            for key_, value in record.items():
-                if key_ != "iteration":
-                    writer.add_scalar(key_, value, iteration)
+            if is_writer:
+                metrics_file.write(json.dumps(record) + "\n")
+                metrics_file.flush()
+                for key_, value in record.items():
+                    if key_ != "iteration":
+                        writer.add_scalar(key_, value, iteration)
             if iteration % config.checkpoint_every == 0 or iteration == config.iterations:
                 checkpointer.save(train_state)
             bar.set_postfix(
@@ -167,9 +204,17 @@ def train(config: TrainConfig) -> Path:
     return metrics_path
 
 
+def use_cpu_devices(count: int) -> None:
+    """Makes XLA expose `count` host CPU devices; effective only before JAX creates its backends."""
+    flags = [f for f in os.environ.get("XLA_FLAGS", "").split() if "xla_force_host_platform_device_count" not in f]
+    os.environ["XLA_FLAGS"] = " ".join(flags + [f"--xla_force_host_platform_device_count={count}"])
+
+
 def main(argv: list[str] | None = None) -> None:
     try:
         config = tyro.cli(TrainConfig, args=argv, prog="python -m mjx_maml.train", config=(tyro.conf.OmitArgPrefixes,))
+        if config.cpu_devices > 1:
+            use_cpu_devices(config.cpu_devices)
         train(config)
     except ValueError as err:
         print(f"mjx_maml.train: error: {err}", file=sys.stderr)

@@ -45,10 +45,11 @@ def test_value_baseline_explains_returns():
 
 @pytest.mark.parametrize("baseline", advantages.BASELINES)
 def test_task_advantages_are_normalised(baseline):
-    obs = jax.random.normal(jax.random.PRNGKey(0), (2, 10, 39))
-    reward = jax.random.uniform(jax.random.PRNGKey(1), (2, 10)) * 10
+    # 200 samples for 82 features: the baseline cannot fit the returns exactly (advantages stay O(1)).
+    obs = jax.random.normal(jax.random.PRNGKey(0), (2, 100, 39))
+    reward = jax.random.uniform(jax.random.PRNGKey(1), (2, 100)) * 10
     adv = jax.jit(advantages.task_advantages, static_argnums=(2, 3, 4))(obs, reward, 0.99, 0.95, baseline)
-    assert adv.shape == (2, 10)
+    assert adv.shape == (2, 100)
     assert abs(float(adv.mean())) < 1e-5 and float(adv.std()) == pytest.approx(1.0, rel=1e-4)
 
 

@@ -49,10 +49,10 @@ def frozen_data():
 
     @jax.jit
     def collect(theta):
-        pre = f64(rollout(env, learner.policy.apply, per_task(f32(theta)), env_tasks, jax.random.PRNGKey(5), 6))
+        pre = f64(rollout(env, learner.policy.apply, per_task(f32(theta)), env_tasks, jax.random.split(jax.random.PRNGKey(5), 2), 6))
         pre_adv = adv_of(pre)
         phi = learner.adapt(theta, pre, pre_adv)
-        post = f64(rollout(env, learner.policy.apply, f32(phi), env_tasks, jax.random.PRNGKey(6), 6))
+        post = f64(rollout(env, learner.policy.apply, f32(phi), env_tasks, jax.random.split(jax.random.PRNGKey(6), 2), 6))
         return pre, pre_adv, post, adv_of(post)
 
     return theta, collect(theta)

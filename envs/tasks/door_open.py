@@ -11,11 +11,12 @@ DOOR_QPOS = 9  # the door hinge (0 closed, opening is negative, range [-2, 0])
 # The safe (`door`) is a fixture placed per task (its `body_pos`); its frame is visual (the hand stays in
 # front of it). The fingers touch the handle: the post (along y) and the two coaxial grip cylinders
 # (along x), as capsules of the same radius and straight length (MJX has no box-cylinder collision).
-# The door panel and the handle base stay out of the fingers' reach behind the grip. Site `handle` is
+# The door panel (touched in door-close) and the handle base stay out of the fingers' reach behind the grip. Site `handle` is
 # the centre and frame of Meta-World's visual handle mesh (the observed point).
 DOOR_BODIES = """
     <body name="door" pos="0 0.9 0.15">
-      <geom type="box" pos="-0.204 0 0" size="0.016 0.106 0.15" rgba="0.3 0.32 0.35 1" contype="0" conaffinity="0"/>
+      <geom name="door_frame_side" type="box" pos="-0.204 0 0" size="0.016 0.106 0.15" rgba="0.3 0.32 0.35 1"
+            contype="0" conaffinity="0" friction="1 0.005 0.0001" solref="0.01 1" solimp="0.99 0.99 0.01"/>
       <geom type="box" pos="0.204 0 0" size="0.016 0.106 0.15" rgba="0.3 0.32 0.35 1" contype="0" conaffinity="0"/>
       <geom type="box" pos="0 0 0.138" size="0.188 0.106 0.012" rgba="0.3 0.32 0.35 1" contype="0" conaffinity="0"/>
       <geom type="box" pos="0 0 -0.138" size="0.189 0.106 0.012" rgba="0.3 0.32 0.35 1" contype="0" conaffinity="0"/>
@@ -24,7 +25,8 @@ DOOR_BODIES = """
         <inertial pos="0.223702 -0.020428 0" quat="0.555446 0.555434 0.437591 0.437592" mass="2.22982"
                   diaginertia="0.043618 0.037338 0.01169"/>
         <joint name="doorjoint" type="hinge" axis="0 0 1" range="-2 0" damping="2" armature="0.001"/>
-        <geom type="box" pos="0.185 0 0" size="0.18 0.01 0.123" rgba="0.3 0.32 0.35 1" contype="0" conaffinity="0"/>
+        <geom name="door_panel" type="box" pos="0.185 0 0" size="0.18 0.01 0.123" rgba="0.3 0.32 0.35 1" contype="0"
+              conaffinity="0" friction="1 0.005 0.0001" solref="0.01 1" solimp="0.99 0.99 0.01"/>
         <geom type="cylinder" pos="0.325 -0.006 0" quat="0.707388 0.706825 0 0" size="0.028 0.012"
               rgba="0.75 0.75 0.75 1" contype="0" conaffinity="0"/>
         <geom name="handle_post" type="capsule" pos="0.325 -0.065 0" quat="0.707388 0.706825 0 0" size="0.013 0.047"

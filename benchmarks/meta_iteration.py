@@ -1,0 +1,192 @@
+"""Wall-clock of one MAML-PPO meta-iteration (`mjx_maml.maml.make_meta_learner`), split into pieces.
+
+Sizes:
+  ml10     ML10's per-iteration sample count: 20 tasks x 10 episodes x 500 steps, before and again
+           after adaptation. The tasks are `--families` families of `envs.TASK_NAMES` (in order)
+           x (20 / families) tasks each (ML10's own families are not all implemented yet).
+  default  the trainer's default (`mjx_maml.train.TrainConfig().maml` on its default task set).
+
+Pieces, each a separately jitted function timed on the outputs of the previous ones:
+  pre_rollout   `rollout` with theta (reset + horizon steps of every env and the policy)
+  pre_adv       per-task linear baseline + GAE of the pre-adaptation data
+  adapt         the inner PPO steps: theta -> phi_i (`learner.adapt`)
+  post_rollout  `rollout` with phi_i (the same compiled function as pre_rollout)
+  post_adv      baseline + GAE of the post-adaptation data
+  outer         `outer_epochs` x (meta-gradient through the inner steps + Adam update)
+and the total: the trainer's single jitted `meta_iteration` (what `mjx_maml.train` runs).
+
+Examples:
+  python benchmarks/meta_iteration.py --size default
+  python benchmarks/meta_iteration.py --size ml10 --families 5 --out /tmp/ml10.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import common
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optax
+
+from envs import benchmarks as mw_benchmarks
+from envs import registry
+from mjx_maml import advantages, suites
+from mjx_maml.maml import MAMLConfig, make_meta_learner
+from mjx_maml.rollout import rollout
+from mjx_maml.train import TrainConfig
+
+ML10_TASKS = 20
+ML10_EPISODES = 10
+ML10_HORIZON = 500
+
+
+def mixed_task_set(families: tuple[str, ...], seed: int = 0) -> mw_benchmarks.TaskSet:
+    """A TaskSet over `families` with Meta-World's seeded task vectors (goal hidden, as ML10)."""
+    vecs = mw_benchmarks.meta_world_rand_vecs(families, seed)
+    batches = [registry.make_tasks(name, v, goal_observable=False) for name, v in vecs.items()]
+    tasks = jax.tree.map(lambda *xs: jnp.concatenate(xs), *batches)
+    return mw_benchmarks.TaskSet(f"mixed:{len(families)}", families, families, tasks, tasks)
+
+
+def setup(size: str, n_families: int):
+    """(config, env, task_set, description) of a benchmark size."""
+    if size == "ml10":
+        if ML10_TASKS % n_families:
+            raise ValueError(f"--families must divide {ML10_TASKS}; got {n_families}")
+        families = tuple(registry.TASK_NAMES[:n_families])
+        config = MAMLConfig(meta_batch_size=ML10_TASKS // n_families, episodes_per_task=ML10_EPISODES, horizon=ML10_HORIZON)
+        task_set = mixed_task_set(families)
+    else:
+        train = TrainConfig()
+        config = train.maml
+        task_set = suites.resolve(train.task_set, train.seed).task_set
+        families = task_set.train_families
+    env = common.envs.VectorEnv(families, config.meta_batch_size * config.episodes_per_task)
+    desc = (
+        f"{size}: {len(families)} families x {config.meta_batch_size} tasks x {config.episodes_per_task} episodes "
+        f"x {config.horizon} steps ({', '.join(families)})"
+    )
+    return config, env, task_set, desc
+
+
+def pieces(config: MAMLConfig, env, task_set, learner):
+    """The meta-iteration's stages as separately jitted functions (same maths as `meta_iteration`)."""
+    policy = learner.policy
+    n_tasks = len(task_set.train_families) * config.meta_batch_size
+    optimizer = optax.adam(config.outer_lr)
+
+    @jax.jit
+    def sample(rng):
+        tasks = task_set.sample(rng, "train", config.meta_batch_size)
+        return jax.tree.map(lambda x: jnp.repeat(x, config.episodes_per_task, axis=0), tasks)
+
+    @jax.jit
+    def do_rollout(params_per_task, env_tasks, task_rngs):
+        return rollout(env, policy.apply, params_per_task, env_tasks, task_rngs, config.horizon)
+
+    @jax.jit
+    def task_adv(traj):
+        return jax.vmap(advantages.task_advantages, in_axes=(0, 0, None, None, None))(
+            traj.obs, traj.reward, config.gamma, config.gae_lambda, config.baseline
+        )
+
+    adapt = jax.jit(learner.adapt)
+
+    @jax.jit
+    def outer(params, opt_state, pre, pre_adv, post, post_adv):
+        def epoch(carry, _):
+            params, opt_state = carry
+            loss, grads = jax.value_and_grad(learner.meta_loss)(params, pre, pre_adv, post, post_adv)
+            updates, opt_state = optimizer.update(grads, opt_state, params)
+            return (optax.apply_updates(params, updates), opt_state), loss
+
+        return jax.lax.scan(epoch, (params, opt_state), None, length=config.outer_epochs)
+
+    def broadcast(theta):
+        return jax.tree.map(lambda x: jnp.broadcast_to(x, (n_tasks,) + x.shape), theta)
+
+    def task_keys(rng):
+        return jax.random.split(rng, n_tasks)
+
+    return sample, do_rollout, task_adv, adapt, outer, broadcast, task_keys
+
+
+def timed(fn, *args, repeats: int) -> tuple[float, float, object]:
+    """(compile s, median run s, output) of jitted fn on args; one untimed warm-up run."""
+    t0 = time.perf_counter()
+    compiled = fn.lower(*args).compile()
+    compile_s = time.perf_counter() - t0
+    out = jax.block_until_ready(compiled(*args))
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        out = jax.block_until_ready(compiled(*args))
+        times.append(time.perf_counter() - t)
+    return compile_s, float(np.median(times)), out
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__.split("\n\n", 1)[1])
+    parser.add_argument("--size", choices=("ml10", "default"), default="ml10")
+    parser.add_argument("--families", type=int, default=5, help="ml10 size: number of task families (divides 20)")
+    parser.add_argument("--repeats", type=int, default=2, help="timed runs per piece after one warm-up run")
+    parser.add_argument("--skip-pieces", action="store_true", help="time only the single jitted meta_iteration")
+    parser.add_argument("--skip-total", action="store_true", help="time only the separately jitted pieces")
+    parser.add_argument("--out", type=Path, help="write the results as JSON here")
+    args = parser.parse_args(argv)
+
+    config, env, task_set, desc = setup(args.size, args.families)
+    learner = make_meta_learner(config, env, task_set)
+    train_state = learner.init(jax.random.PRNGKey(0))
+    print(desc, f"| {learner.env_steps_per_iteration} env steps per iteration | load {common.load_average()}", flush=True)
+    result = {
+        "machine": common.machine_info(),
+        "command": " ".join(sys.argv),
+        "size": args.size,
+        "description": desc,
+        "env_steps_per_iteration": learner.env_steps_per_iteration,
+        "pieces": {},
+    }
+
+    if not args.skip_pieces:
+        sample, do_rollout, task_adv, adapt, outer, broadcast, task_keys = pieces(config, env, task_set, learner)
+        rng = jax.random.PRNGKey(1)
+        task_rng, pre_rng, post_rng = jax.random.split(rng, 3)
+        env_tasks = sample(task_rng)
+        theta = train_state.params
+        stages = {}
+        stages["pre_rollout"] = timed(do_rollout, broadcast(theta), env_tasks, task_keys(pre_rng), repeats=args.repeats)
+        pre = stages["pre_rollout"][2]
+        stages["pre_adv"] = timed(task_adv, pre, repeats=args.repeats)
+        pre_adv = stages["pre_adv"][2]
+        stages["adapt"] = timed(adapt, theta, pre, pre_adv, repeats=args.repeats)
+        phi = stages["adapt"][2]
+        stages["post_rollout"] = timed(do_rollout, phi, env_tasks, task_keys(post_rng), repeats=args.repeats)
+        post = stages["post_rollout"][2]
+        stages["post_adv"] = timed(task_adv, post, repeats=args.repeats)
+        stages["outer"] = timed(outer, theta, train_state.opt_state, pre, pre_adv, post, stages["post_adv"][2], repeats=args.repeats)
+        for name, (compile_s, run_s, _) in stages.items():
+            result["pieces"][name] = {"compile_s": compile_s, "run_s": run_s}
+            print(f"  {name:<13} {run_s:9.3f} s   (compile {compile_s:6.1f} s)", flush=True)
+        result["pieces_sum_s"] = sum(p["run_s"] for p in result["pieces"].values())
+        print(f"  {'sum':<13} {result['pieces_sum_s']:9.3f} s   | load {common.load_average()}", flush=True)
+
+    if not args.skip_total:
+        compile_s, run_s, _ = timed(learner.meta_iteration, train_state, jax.random.PRNGKey(2), repeats=args.repeats)
+        result["total"] = {"compile_s": compile_s, "run_s": run_s, "env_steps_per_s": learner.env_steps_per_iteration / run_s}
+        print(f"  {'meta_iteration':<13} {run_s:9.3f} s   (compile {compile_s:6.1f} s) "
+              f"= {result['total']['env_steps_per_s']:.0f} env-steps/s | load {common.load_average()}", flush=True)
+    result["peak_memory_bytes"] = common.peak_memory_bytes()
+    result["load_average_end"] = common.load_average()
+    if args.out:
+        args.out.write_text(json.dumps(result, indent=1))
+
+
+if __name__ == "__main__":
+    main()

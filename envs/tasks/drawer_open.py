@@ -1,0 +1,44 @@
+"""drawer-open-v3 (spec 2.5): pull the drawer fully open (to its soft -0.16 limit) by its handle."""
+
+import jax.numpy as jnp
+
+from envs import rewards, scene
+from envs.base import SawyerEnv
+from envs.tasks.drawer_close import DRAWER_BODIES, DRAWER_QPOS
+
+MAX_DIST = 0.2  # Meta-World's maxDist: the target is 0.2 in front of the closed handle point
+
+
+class DrawerOpenV3(SawyerEnv):
+    name = "drawer-open-v3"
+    rand_low = (-0.1, 0.9, 0.0)
+    rand_high = (0.1, 0.9, 0.0)
+    goal_low = (-0.5, 0.40, 0.05)  # Meta-World's goal_space is the hand box
+    goal_high = (0.5, 1.0, 0.5)
+
+    def scene_spec(self):
+        # The open fingers straddle the handle bar: the rear one hooks it (and may touch the front panel).
+        return scene.SceneSpec(
+            name=self.name, bodies=DRAWER_BODIES, pairs=scene.finger_pairs("drawer_front", "drawer_handle")
+        )
+
+    def layout(self, rand_vec, settled_qpos):
+        qpos = settled_qpos.at[DRAWER_QPOS].set(0.0)  # closed
+        episode = {"target_pos": rand_vec + jnp.array([0.0, -0.16 - MAX_DIST, 0.09]), "obj_init_pos": rand_vec}
+        return qpos, {"drawer": rand_vec}, episode
+
+    def object_pose(self, data):
+        body = self.mj_model.body("drawer_link").id
+        return data.xpos[body] + jnp.array([0.0, -0.16, 0.0]), data.xquat[body]
+
+    def reward(self, obs, action, live, episode):
+        hand, handle, target = obs[0:3], obs[4:7], episode["target_pos"]
+        handle_error = jnp.linalg.norm(handle - target)
+        opening = rewards.tolerance(handle_error, (0.0, 0.02), MAX_DIST)
+        handle_init = target + jnp.array([0.0, MAX_DIST, 0.0])
+        scale = jnp.array([3.0, 3.0, 1.0])
+        caging = rewards.tolerance(
+            jnp.linalg.norm((handle - hand) * scale), (0.0, 0.01),
+            jnp.linalg.norm((handle_init - episode["init_tcp"]) * scale),
+        )
+        return 5.0 * (caging + opening), (handle_error <= 0.03).astype(jnp.float32)
