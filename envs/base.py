@@ -196,7 +196,8 @@ class SawyerEnv:
         mocap_quat = jnp.asarray(scene.MOCAP_QUAT, jnp.float32)[None]
         qvel = jnp.zeros(model.nv).at[:9].set(jnp.asarray(self.settled.qvel[:9]))  # arm + fingers
         data = self._data0.replace(qpos=qpos, qvel=qvel, mocap_pos=mocap_pos, mocap_quat=mocap_quat)
-        data = mjx.forward(self._model(body_pos), data)
+        # Positions only: the observation needs kinematics, and every step starts with a full forward pass.
+        data = mjx.kinematics(self._model(body_pos), data)
         episode = {
             "init_tcp": jnp.asarray(self.settled.tcp),
             "hand_init_pos": jnp.asarray(self.hand_init_pos),

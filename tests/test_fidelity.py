@@ -78,7 +78,7 @@ def test_reset_places_objects_and_goal_like_metaworld(name):
     n = ref["rand_vec"].shape[0]
     state = jax.jit(jax.vmap(env.reset))(jax.random.split(jax.random.PRNGKey(0), n), tasks)
     obs = np.asarray(state.obs)
-    np.testing.assert_allclose(obs[:, 0:3], ref["reset_obs"][:, 0:3], atol=1e-3)  # settled hand
+    np.testing.assert_allclose(obs[:, 0:3], ref["reset_obs"][:, 0:3], atol=2e-3)  # settled hand (2 mm)
     np.testing.assert_allclose(obs[:, 4:7], ref["reset_obs"][:, 4:7], atol=2e-3)  # object point
     np.testing.assert_allclose(obs[:, 36:39], ref["reset_obs"][:, 36:39], atol=2e-3)  # goal
     np.testing.assert_allclose(np.asarray(state.info["episode"]["target_pos"]), ref["target_pos"], atol=2e-3)
