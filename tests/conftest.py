@@ -23,6 +23,16 @@ jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
 
 BATCH = 20  # tasks per family in the env tests (the scripted-policy test uses 20 variants)
 
+# Families whose physics (step) the default suite compiles: each costs ~1 min of compile on a 2-core
+# CPU. Every other family is covered by default through its reward, reset and task-vector tests, and
+# its stepping tests (random/extreme actions, determinism, goal switch, scripted policy) are `slow`.
+CORE_TASKS = ("reach-v3", "push-v3", "sweep-into-v3", "handle-pull-v3", "drawer-close-v3")
+
+
+def stepping_params(names):
+    """pytest params over task families, with the non-core families' stepping tests marked slow."""
+    return [name if name in CORE_TASKS else pytest.param(name, marks=pytest.mark.slow) for name in names]
+
 
 class FamilyEnv:
     """A family's VectorEnv of BATCH envs with its jitted reset and step (compiled once per session)."""

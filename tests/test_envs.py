@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 import envs
 from envs import base, benchmarks, registry
-from tests.conftest import BATCH
+from tests.conftest import BATCH, stepping_params
 
 STEPS = 6
 # Random, extreme and invalid action entries: NaN is replaced by 0 and +-inf clip to +-1 (documented in
@@ -45,7 +45,7 @@ def _check_state(state, tasks, name: str) -> None:
     assert set(np.unique(success)) <= {0.0, 1.0}
 
 
-@pytest.mark.parametrize("name", envs.TASK_NAMES)
+@pytest.mark.parametrize("name", stepping_params(envs.TASK_NAMES))
 @settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(actions=hnp.arrays(np.float32, (STEPS, BATCH, envs.ACTION_SIZE), elements=ACTION_VALUES))
 def test_random_and_extreme_actions_keep_state_valid(get_family_env, name, actions):
@@ -63,7 +63,7 @@ def test_random_and_extreme_actions_keep_state_valid(get_family_env, name, actio
         assert (np.asarray(state.done) == 0).all()
 
 
-@pytest.mark.parametrize("name", envs.TASK_NAMES)
+@pytest.mark.parametrize("name", stepping_params(envs.TASK_NAMES))
 def test_same_rng_and_tasks_give_the_same_trajectory(get_family_env, name):
     fam = get_family_env(name)
     actions = jax.random.uniform(jax.random.PRNGKey(3), (4, BATCH, 4), minval=-1, maxval=1)
@@ -79,7 +79,7 @@ def test_same_rng_and_tasks_give_the_same_trajectory(get_family_env, name):
     np.testing.assert_array_equal(first[1], second[1])
 
 
-@pytest.mark.parametrize("name", envs.TASK_NAMES)
+@pytest.mark.parametrize("name", stepping_params(envs.TASK_NAMES))
 def test_goal_hidden_zeroes_goal_slots(get_family_env, name):
     fam = get_family_env(name)
     state = fam.reset(jax.random.PRNGKey(0), _tasks(name, goal_observable=False))

@@ -18,7 +18,7 @@ import pytest
 import envs
 from envs import benchmarks, registry
 from envs.core import sanitize_action
-from tests.conftest import BATCH
+from tests.conftest import BATCH, stepping_params
 
 DATA = Path(__file__).parent / "data" / "metaworld"
 POLICIES = {
@@ -95,7 +95,7 @@ def test_hand_follows_recorded_metaworld_trajectory():
         np.testing.assert_allclose(np.asarray(state.obs[:, 0:3]), ref["obs"][:, t, 0:3], atol=2e-3)
 
 
-@pytest.mark.parametrize("name", envs.TASK_NAMES)
+@pytest.mark.parametrize("name", stepping_params(envs.TASK_NAMES))
 def test_scripted_policy_succeeds_on_90_percent_of_20_tasks(get_family_env, name):
     """Meta-World's expert (goal observable) on 20 sampled variants; real Meta-World: see scripted_success.json."""
     import metaworld.policies
