@@ -8,7 +8,7 @@ reward (`reward`). Everything here is a pure function of arrays: `reset` and `st
 from __future__ import annotations
 
 import functools
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import jax
 import jax.numpy as jnp

@@ -1,6 +1,7 @@
-"""MJCF of the free cylinder that reach, push and pick-place share (spec 2.1-2.3)."""
+"""The free cylinder that reach, push and pick-place share (spec 2.1-2.3): its MJCF and observation."""
 
 from envs import scene
+from envs.base import SawyerEnv, scipy_quat_from_matrix
 
 # Free cylinder (r 2 cm, half-height 2 cm, 0.75 kg). `objGeom` (a cylinder) touches the table through a
 # plane-cylinder pair. MJX has no box-cylinder collision, and a box-mesh (prism) pair costs 4x a whole
@@ -19,3 +20,16 @@ CYLINDER_BODY = """
     </body>
 """
 CYLINDER_PAIRS = (("table_top", "objGeom"),) + scene.finger_pairs("objSide")
+
+
+class CylinderEnv(SawyerEnv):
+    """Scene and observed object of the cylinder tasks: the `obj` body origin and objGeom's scipy quat."""
+
+    min_object_goal_xy = 0.15  # Meta-World redraws while the object and goal are within 15 cm (xy)
+
+    def scene_spec(self):
+        return scene.SceneSpec(name=self.name, bodies=CYLINDER_BODY, pairs=CYLINDER_PAIRS, assets=CYLINDER_ASSETS)
+
+    def object_pose(self, data):
+        body, geom = self.mj_model.body("obj").id, self.mj_model.geom("objGeom").id
+        return data.xpos[body], scipy_quat_from_matrix(data.geom_xmat[geom])

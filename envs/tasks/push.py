@@ -2,28 +2,18 @@
 
 import jax.numpy as jnp
 
-from envs import rewards, scene
-from envs.base import SawyerEnv, scipy_quat_from_matrix
+from envs import rewards
 from envs.tasks import _objects
 
 OBJ_QPOS = 9  # start of the cylinder's free joint
 
 
-class PushV3(SawyerEnv):
+class PushV3(_objects.CylinderEnv):
     name = "push-v3"
     rand_low = (-0.1, 0.6, 0.02, -0.1, 0.8, 0.01)
     rand_high = (0.1, 0.7, 0.02, 0.1, 0.9, 0.02)
     goal_low = (-0.1, 0.8, 0.01)
     goal_high = (0.1, 0.9, 0.02)
-    min_object_goal_xy = 0.15
-
-    def scene_spec(self):
-        return scene.SceneSpec(
-            name=self.name,
-            bodies=_objects.CYLINDER_BODY,
-            pairs=_objects.CYLINDER_PAIRS,
-            assets=_objects.CYLINDER_ASSETS,
-        )
 
     def layout(self, rand_vec, settled_qpos):
         z_rest = settled_qpos[OBJ_QPOS + 2]  # the cylinder sinks ~0.6 mm into the table while settling
@@ -31,10 +21,6 @@ class PushV3(SawyerEnv):
         target = jnp.array([rand_vec[3], rand_vec[4], z_rest])
         qpos = settled_qpos.at[OBJ_QPOS : OBJ_QPOS + 3].set(obj_init)
         return qpos, {}, {"target_pos": target, "obj_init_pos": obj_init}
-
-    def object_pose(self, data):
-        body, geom = self.mj_model.body("obj").id, self.mj_model.geom("objGeom").id
-        return data.xpos[body], scipy_quat_from_matrix(data.geom_xmat[geom])
 
     def reward(self, obs, action, live, episode):
         obj, tcp, target = obs[4:7], live["tcp"], episode["target_pos"]

@@ -2,37 +2,23 @@
 
 import jax.numpy as jnp
 
-from envs import rewards, scene
-from envs.base import SawyerEnv, scipy_quat_from_matrix
+from envs import rewards
 from envs.tasks import _objects
 
 OBJ_QPOS = slice(9, 16)  # the distractor cylinder's free joint
 
 
-class ReachV3(SawyerEnv):
+class ReachV3(_objects.CylinderEnv):
     name = "reach-v3"
     rand_low = (-0.1, 0.6, 0.02, -0.1, 0.8, 0.05)
     rand_high = (0.1, 0.7, 0.02, 0.1, 0.9, 0.3)
     goal_low = (-0.1, 0.8, 0.05)
     goal_high = (0.1, 0.9, 0.3)
-    min_object_goal_xy = 0.15
-
-    def scene_spec(self):
-        return scene.SceneSpec(
-            name=self.name,
-            bodies=_objects.CYLINDER_BODY,
-            pairs=_objects.CYLINDER_PAIRS,
-            assets=_objects.CYLINDER_ASSETS,
-        )
 
     def layout(self, rand_vec, settled_qpos):
         obj = rand_vec[0:3]
         qpos = settled_qpos.at[OBJ_QPOS.start : OBJ_QPOS.start + 3].set(obj)
         return qpos, {}, {"target_pos": rand_vec[3:6], "obj_init_pos": obj}
-
-    def object_pose(self, data):
-        body, geom = self.mj_model.body("obj").id, self.mj_model.geom("objGeom").id
-        return data.xpos[body], scipy_quat_from_matrix(data.geom_xmat[geom])
 
     def reward(self, obs, action, live, episode):
         target = episode["target_pos"]
