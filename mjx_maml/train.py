@@ -48,8 +48,10 @@ class TrainConfig:
       out_dir: run directory.
       resume: continue from the newest checkpoint in out_dir.
       devices: devices the meta-batch is split over (0: every device JAX sees, on every host).
-      cpu_devices: host CPU devices to create on a CPU-only machine
-        (`--xla_force_host_platform_device_count`; takes effect before JAX starts).
+      cpu_devices: host CPU devices to create (`--xla_force_host_platform_device_count`, set before
+        JAX starts; unused where JAX finds a GPU). 0 (default): the largest divisor of
+        meta_batch_size that is at most the CPU core count — measured on the 2-core CPU, 2 host
+        devices run the default meta-iteration 3x faster than one (benchmarks/RESULTS.md §8).
       coordinator_address: host:port of process 0 for multi-host training (`jax.distributed`);
         empty for a single process.
       num_processes: number of processes in a multi-host run.
@@ -64,17 +66,19 @@ class TrainConfig:
     out_dir: Path = Path("runs/maml")
     resume: bool = False
     devices: int = 0
-    cpu_devices: int = 1
+    cpu_devices: int = 0
     coordinator_address: str = ""
     num_processes: int = 1
     process_id: int = 0
     maml: MAMLConfig = MAMLConfig(meta_batch_size=10, episodes_per_task=4, horizon=150, hidden_sizes=(100, 100))
 
     def __post_init__(self):
-        for name in ("iterations", "checkpoint_every", "cpu_devices", "num_processes"):
+        for name in ("iterations", "checkpoint_every", "num_processes"):
             value = getattr(self, name)
             if not isinstance(value, int) or value <= 0:
                 raise ValueError(f"{name} must be a positive integer; got {value!r}")
+        if self.cpu_devices < 0:
+            raise ValueError(f"cpu_devices must be >= 0 (0: one per core that divides meta_batch_size); got {self.cpu_devices}")
         if self.devices < 0:
             raise ValueError(f"devices must be >= 0 (0: all devices); got {self.devices}")
         if not 0 <= self.process_id < self.num_processes:
@@ -204,6 +208,12 @@ def train(config: TrainConfig) -> Path:
     return metrics_path
 
 
+def default_cpu_devices(meta_batch_size: int) -> int:
+    """The most host devices (at most one per core) over which the meta-batch splits evenly."""
+    cores = os.cpu_count() or 1
+    return max(d for d in range(1, cores + 1) if meta_batch_size % d == 0)
+
+
 def use_cpu_devices(count: int) -> None:
     """Makes XLA expose `count` host CPU devices; effective only before JAX creates its backends."""
     flags = [f for f in os.environ.get("XLA_FLAGS", "").split() if "xla_force_host_platform_device_count" not in f]
@@ -213,8 +223,7 @@ def use_cpu_devices(count: int) -> None:
 def main(argv: list[str] | None = None) -> None:
     try:
         config = tyro.cli(TrainConfig, args=argv, prog="python -m mjx_maml.train", config=(tyro.conf.OmitArgPrefixes,))
-        if config.cpu_devices > 1:
-            use_cpu_devices(config.cpu_devices)
+        use_cpu_devices(config.cpu_devices or default_cpu_devices(config.maml.meta_batch_size))
         train(config)
     except ValueError as err:
         print(f"mjx_maml.train: error: {err}", file=sys.stderr)
