@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import envs  # noqa: F401  (sets XLA:CPU flags; must run before anything starts JAX's backends)
 import jax
 import numpy as np
 import tyro
