@@ -31,17 +31,23 @@ DRAWER_BODIES = """
 """
 
 
-class DrawerCloseV3(SawyerEnv):
-    name = "drawer-close-v3"
+class DrawerEnv(SawyerEnv):
+    """The drawer scene and task vector that drawer-close and drawer-open share (only x varies)."""
+
     rand_low = (-0.1, 0.9, 0.0)
     rand_high = (0.1, 0.9, 0.0)
     goal_low = (-0.5, 0.40, 0.05)  # Meta-World's goal_space is the hand box
     goal_high = (0.5, 1.0, 0.5)
 
     def scene_spec(self):
+        # Closing pushes the front panel; opening hooks the handle bar with the rear finger.
         return scene.SceneSpec(
             name=self.name, bodies=DRAWER_BODIES, pairs=scene.finger_pairs("drawer_front", "drawer_handle")
         )
+
+
+class DrawerCloseV3(DrawerEnv):
+    name = "drawer-close-v3"
 
     def layout(self, rand_vec, settled_qpos):
         qpos = settled_qpos.at[DRAWER_QPOS].set(-0.15)  # pulled out

@@ -2,25 +2,14 @@
 
 import jax.numpy as jnp
 
-from envs import rewards, scene
-from envs.base import SawyerEnv
-from envs.tasks.drawer_close import DRAWER_BODIES, DRAWER_QPOS
+from envs import rewards
+from envs.tasks.drawer_close import DRAWER_QPOS, DrawerEnv
 
 MAX_DIST = 0.2  # Meta-World's maxDist: the target is 0.2 in front of the closed handle point
 
 
-class DrawerOpenV3(SawyerEnv):
+class DrawerOpenV3(DrawerEnv):
     name = "drawer-open-v3"
-    rand_low = (-0.1, 0.9, 0.0)
-    rand_high = (0.1, 0.9, 0.0)
-    goal_low = (-0.5, 0.40, 0.05)  # Meta-World's goal_space is the hand box
-    goal_high = (0.5, 1.0, 0.5)
-
-    def scene_spec(self):
-        # The open fingers straddle the handle bar: the rear one hooks it (and may touch the front panel).
-        return scene.SceneSpec(
-            name=self.name, bodies=DRAWER_BODIES, pairs=scene.finger_pairs("drawer_front", "drawer_handle")
-        )
 
     def layout(self, rand_vec, settled_qpos):
         qpos = settled_qpos.at[DRAWER_QPOS].set(0.0)  # closed
