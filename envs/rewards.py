@@ -5,10 +5,12 @@ All positions are world-frame metres; every function works on unbatched values a
 
 from __future__ import annotations
 
+import math
+
 import jax.numpy as jnp
 
-_LONG_TAIL_SCALE = jnp.sqrt(1.0 / 0.1 - 1.0)  # = 3: value 0.1 at one margin outside the bounds
-_GAUSSIAN_SCALE = jnp.sqrt(-2.0 * jnp.log(0.1))
+_LONG_TAIL_SCALE = math.sqrt(1.0 / 0.1 - 1.0)  # = 3: value 0.1 at one margin outside the bounds
+_GAUSSIAN_SCALE = math.sqrt(-2.0 * math.log(0.1))
 
 
 def tolerance(x, bounds: tuple[float, float], margin, sigmoid: str = "long_tail"):
