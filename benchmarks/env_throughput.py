@@ -12,8 +12,9 @@ subprocess (so peak memory is per measurement and a hang is killed after `--time
 
 Reported: env-steps/s (median and best of `--repeats` timed runs after one warm-up run), physics
 steps/s (x5 substeps), trace+lower and XLA compile time (excluded from the rates), peak memory
-(ru_maxrss on CPU, the allocator's peak on GPU). A mixed batch holds every family of
-`envs.TASK_NAMES` with the same number of envs each; batch sizes are rounded up to a multiple of
+(ru_maxrss on CPU, the allocator's peak on GPU). A mixed batch (`mixed`: every family of
+`envs.TASK_NAMES`; `mixed:ML10` etc.: a benchmark's meta-train families) has the same number of envs
+per family; batch sizes are rounded up to a multiple of
 (families x devices) and, when chunked, of the chunk; the table shows the size actually run.
 On CPU the per-device batch is stepped in `lax.map` chunks of 128 envs by default (`--chunk`):
 one vmap over >= 448 envs deadlocks XLA:CPU (RESULTS.md, "batch-size cliff").
@@ -21,7 +22,7 @@ one vmap over >= 448 envs deadlocks XLA:CPU (RESULTS.md, "batch-size cliff").
 Examples:
   python benchmarks/env_throughput.py --out /tmp/cpu.json
   python benchmarks/env_throughput.py --tasks mixed --batch-sizes 448,512,1024,4096 --variants vmap
-  python benchmarks/env_throughput.py --tasks mixed --batch-sizes 8192,32768,131072 --variants vmap --steps 100
+  python benchmarks/env_throughput.py --tasks mixed:ML10 --batch-sizes 8192,32768,131072 --variants vmap --steps 100
 """
 
 from __future__ import annotations
@@ -36,6 +37,26 @@ from pathlib import Path
 import common
 
 MIXED = "mixed"
+# Named mixed batches: "mixed" (every family), "mixed:ML10" / "mixed:PAPER" (a benchmark's
+# meta-train families, what the trainer steps), "mixed:reach-v3+push-v3" (the families listed).
+BENCHMARK_MIXES = {"ML10": common.envs.benchmarks.ML10_TRAIN, "PAPER": common.envs.benchmarks.PAPER_TRAIN, "MT10": common.envs.benchmarks.MT10}
+
+
+def mixed_families(token: str) -> tuple[str, ...]:
+    """The families of a `--tasks` token: one task name, or a mixed batch (see BENCHMARK_MIXES).
+
+    Raises:
+      ValueError: for an unknown task name or mix.
+    """
+    if token == MIXED:
+        return tuple(common.envs.TASK_NAMES)
+    if not token.startswith(MIXED + ":"):
+        return (common.envs.registry.check_name(token),)
+    name = token[len(MIXED) + 1 :]
+    families = BENCHMARK_MIXES[name] if name in BENCHMARK_MIXES else tuple(name.split("+"))
+    if name not in BENCHMARK_MIXES and len(families) < 2:
+        raise ValueError(f"unknown mix {token!r}; allowed: {MIXED}, " + ", ".join(f"{MIXED}:{k}" for k in BENCHMARK_MIXES) + f", {MIXED}:task+task+...")
+    return tuple(common.envs.registry.check_name(f) for f in families)
 # Envs per lax.map chunk and device on CPU. XLA:CPU (jax 0.10.2) deadlocks executing the scanned step
 # of one vmap over >= 448 envs (see RESULTS.md, "batch-size cliff"); chunks of 128 run at any size.
 CPU_CHUNK = 128
@@ -90,7 +111,7 @@ HEADER = f"{'task':<24} {'variant':<8} {'batch':>7} {'env-steps/s':>12} {'phys-s
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__.split("\n\n", 1)[1])
-    parser.add_argument("--tasks", default=",".join((*common.envs.TASK_NAMES, MIXED)), help=f"comma-separated task names and/or '{MIXED}' (default: every task and mixed)")
+    parser.add_argument("--tasks", default=",".join((*common.envs.TASK_NAMES, MIXED)), help=f"comma-separated task names and/or mixed batches: '{MIXED}' (every family), '{MIXED}:ML10', '{MIXED}:PAPER', '{MIXED}:MT10', '{MIXED}:a+b' (default: every task and mixed)")
     parser.add_argument("--batch-sizes", default="1,4,16,64,256,1024,4096", help="comma-separated batch sizes")
     parser.add_argument("--variants", default="vmap,sharded", help="comma-separated: vmap, sharded")
     parser.add_argument("--devices", type=int, default=2, help="devices of the sharded variant (CPU: host devices)")
@@ -111,9 +132,10 @@ def main(argv: list[str] | None = None) -> None:
         return
 
     tasks = [t.strip() for t in args.tasks.split(",") if t.strip()]
-    for t in tasks:
-        if t != MIXED:
-            common.envs.registry.check_name(t)
+    try:
+        task_families = {t: mixed_families(t) for t in tasks}
+    except ValueError as err:
+        parser.error(str(err))
     sizes = [int(b) for b in args.batch_sizes.split(",")]
     variants = [v.strip() for v in args.variants.split(",")]
     if set(variants) - {"vmap", "sharded"}:
@@ -122,7 +144,7 @@ def main(argv: list[str] | None = None) -> None:
     rows, machine = [], None
     print(HEADER, flush=True)
     for task in tasks:
-        families = tuple(common.envs.TASK_NAMES) if task == MIXED else (task,)
+        families = task_families[task]
         for variant in variants:
             n_devices = args.devices if variant == "sharded" else 1
             flags = f"--xla_force_host_platform_device_count={n_devices}" if variant == "sharded" else ""

@@ -2,8 +2,8 @@
 
 Sizes:
   ml10     ML10's per-iteration sample count: 20 tasks x 10 episodes x 500 steps, before and again
-           after adaptation. The tasks are `--families` families of `envs.TASK_NAMES` (in order)
-           x (20 / families) tasks each (ML10's own families are not all implemented yet).
+           after adaptation, over `--families`: ML10's 10 meta-train families (default) or PAPER's,
+           2 tasks each, or the first N families of `envs.TASK_NAMES` x (20 / N) tasks each.
   default  the trainer's default (`mjx_maml.train.TrainConfig().maml` on its default task set).
 
 Pieces, each a separately jitted function timed on the outputs of the previous ones:
@@ -17,7 +17,7 @@ and the total: the trainer's single jitted `meta_iteration` (what `mjx_maml.trai
 
 Examples:
   python benchmarks/meta_iteration.py --size default
-  python benchmarks/meta_iteration.py --size ml10 --families 5 --out /tmp/ml10.json
+  python benchmarks/meta_iteration.py --size ml10 --families PAPER --out /tmp/ml10.json
 """
 
 from __future__ import annotations
@@ -54,12 +54,28 @@ def mixed_task_set(families: tuple[str, ...], seed: int = 0) -> mw_benchmarks.Ta
     return mw_benchmarks.TaskSet(f"mixed:{len(families)}", families, families, tasks, tasks)
 
 
-def setup(size: str, n_families: int):
+FAMILY_SETS = {"ML10": mw_benchmarks.ML10_TRAIN, "PAPER": mw_benchmarks.PAPER_TRAIN}
+
+
+def ml10_size_families(spec: str) -> tuple[str, ...]:
+    """The families of `--families`: "ML10" / "PAPER" (their meta-train families) or a count N
+    (the first N of `envs.TASK_NAMES`); N must divide ML10's 20 tasks."""
+    if spec in FAMILY_SETS:
+        families = FAMILY_SETS[spec]
+    elif spec.isdigit() and 1 <= int(spec) <= len(registry.TASK_NAMES):
+        families = registry.TASK_NAMES[: int(spec)]
+    else:
+        raise ValueError(f"--families must be one of {', '.join(FAMILY_SETS)} or a count in [1, {len(registry.TASK_NAMES)}]; got {spec!r}")
+    if ML10_TASKS % len(families):
+        raise ValueError(f"--families: {len(families)} families do not divide ML10's {ML10_TASKS} tasks")
+    return tuple(registry.check_name(f) for f in families)
+
+
+def setup(size: str, families_spec: str):
     """(config, env, task_set, description) of a benchmark size."""
     if size == "ml10":
-        if ML10_TASKS % n_families:
-            raise ValueError(f"--families must divide {ML10_TASKS}; got {n_families}")
-        families = tuple(registry.TASK_NAMES[:n_families])
+        families = ml10_size_families(families_spec)
+        n_families = len(families)
         config = MAMLConfig(meta_batch_size=ML10_TASKS // n_families, episodes_per_task=ML10_EPISODES, horizon=ML10_HORIZON)
         task_set = mixed_task_set(families)
     else:
@@ -134,14 +150,17 @@ def timed(fn, *args, repeats: int) -> tuple[float, float, object]:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__.split("\n\n", 1)[1])
     parser.add_argument("--size", choices=("ml10", "default"), default="ml10")
-    parser.add_argument("--families", type=int, default=5, help="ml10 size: number of task families (divides 20)")
+    parser.add_argument("--families", default="ML10", help="ml10 size: ML10 or PAPER (their 10 meta-train families, 2 tasks each) or a count N of envs.TASK_NAMES (divides 20)")
     parser.add_argument("--repeats", type=int, default=2, help="timed runs per piece after one warm-up run")
     parser.add_argument("--skip-pieces", action="store_true", help="time only the single jitted meta_iteration")
     parser.add_argument("--skip-total", action="store_true", help="time only the separately jitted pieces")
     parser.add_argument("--out", type=Path, help="write the results as JSON here")
     args = parser.parse_args(argv)
 
-    config, env, task_set, desc = setup(args.size, args.families)
+    try:
+        config, env, task_set, desc = setup(args.size, args.families)
+    except ValueError as err:
+        parser.error(str(err))
     learner = make_meta_learner(config, env, task_set)
     train_state = learner.init(jax.random.PRNGKey(0))
     print(desc, f"| {learner.env_steps_per_iteration} env steps per iteration | load {common.load_average()}", flush=True)

@@ -224,11 +224,18 @@ def make_meta_learner(config: MAMLConfig, env: VectorEnv, task_set: TaskSet, mes
         """One device's share: its tasks' rollouts and adaptation; the gradient averaged over devices."""
         env_tasks = jax.tree.map(lambda x: jnp.repeat(x, config.episodes_per_task, axis=0), tasks)
         theta_per_task = jax.tree.map(lambda x: jnp.broadcast_to(x, (n_tasks,) + x.shape), params)
-        pre = rollout(env, policy.apply, theta_per_task, env_tasks, pre_rngs, config.horizon)
-        pre_adv = task_advantages(pre)
-        phi = adapt(params, pre, pre_adv)
-        post = rollout(env, policy.apply, phi, env_tasks, post_rngs, config.horizon)
-        post_adv = task_advantages(post)
+
+        def phase(policy_params, rngs):
+            """Rolls out with per-task `policy_params`; the adapted phi of that data is the next phase's."""
+            traj = rollout(env, policy.apply, policy_params, env_tasks, rngs, config.horizon)
+            adv = task_advantages(traj)
+            return adapt(params, traj, adv), (traj, adv)
+
+        # Pre- then post-adaptation as one scan of two phases, so the env's step (most of the
+        # program) is compiled once, not twice; the second phase's adaptation is discarded.
+        _, (trajs, advs) = jax.lax.scan(phase, theta_per_task, jnp.stack([pre_rngs, post_rngs]))
+        pre, post = (jax.tree.map(lambda x, i=i: x[i], trajs) for i in (0, 1))
+        pre_adv, post_adv = advs[0], advs[1]
 
         def outer_epoch(carry, _):
             params, opt_state = carry

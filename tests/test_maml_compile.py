@@ -16,7 +16,7 @@ CONFIG = MAMLConfig(meta_batch_size=2, episodes_per_task=3, horizon=8, hidden_si
 
 @dataclasses.dataclass(frozen=True)
 class CountingEnv(pointmass.PointMassVectorEnv):
-    """Counts Python executions of reset, i.e. traces (two rollouts per trace of a meta-iteration)."""
+    """Counts Python executions of reset, i.e. traces of the rollout."""
 
     traces: list = dataclasses.field(default_factory=list, compare=False, hash=False)
 
@@ -60,7 +60,8 @@ def test_meta_iteration_compiles_once_without_host_callbacks():
     traces_after_first = len(env.traces)
     state, metrics = learner.meta_iteration(state, jax.random.PRNGKey(2))
     jax.block_until_ready(state)
-    assert traces_after_first == 2 and len(env.traces) == 2
+    # One trace in all: pre- and post-adaptation rollouts share one scanned rollout (compiled once).
+    assert traces_after_first == 1 and len(env.traces) == 1
     assert learner.meta_iteration._cache_size() == 1
     assert int(state.iteration) == 2
     assert all(np.isfinite(np.asarray(v)).all() for v in metrics.values())
