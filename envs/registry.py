@@ -11,6 +11,7 @@ import numpy as np
 
 from envs.base import SawyerEnv
 from envs.core import RAND_VEC_SIZE, Task
+from envs.tasks.basketball import BasketballV3
 from envs.tasks.button_press import ButtonPressV3
 from envs.tasks.button_press_topdown import ButtonPressTopdownV3
 from envs.tasks.coffee_push import CoffeePushV3
@@ -20,9 +21,11 @@ from envs.tasks.drawer_close import DrawerCloseV3
 from envs.tasks.drawer_open import DrawerOpenV3
 from envs.tasks.handle_pull import HandlePullV3
 from envs.tasks.lever_pull import LeverPullV3
+from envs.tasks.peg_insert_side import PegInsertSideV3
 from envs.tasks.pick_place import PickPlaceV3
 from envs.tasks.push import PushV3
 from envs.tasks.reach import ReachV3
+from envs.tasks.shelf_place import ShelfPlaceV3
 from envs.tasks.sweep import SweepV3
 from envs.tasks.sweep_into import SweepIntoV3
 from envs.tasks.window_open import WindowOpenV3
@@ -32,7 +35,7 @@ _FAMILIES: dict[str, type[SawyerEnv]] = {
         ReachV3, PushV3, SweepIntoV3, HandlePullV3, DrawerCloseV3,
         PickPlaceV3, DoorOpenV3, DrawerOpenV3, ButtonPressV3, WindowOpenV3,
         SweepV3, CoffeePushV3, ButtonPressTopdownV3, LeverPullV3,
-        DoorCloseV3,
+        DoorCloseV3, PegInsertSideV3, BasketballV3, ShelfPlaceV3,
     )
 }
 TASK_NAMES: tuple[str, ...] = tuple(_FAMILIES)

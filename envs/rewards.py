@@ -65,6 +65,7 @@ def gripper_caging(
     xz_thresh: float,
     desired_gripper_effort: float = 1.0,
     medium_density: bool = False,
+    low_density: bool = False,
 ):
     """`SawyerXYZEnv._gripper_caging_reward`, the base version (push, handle-pull, peg, coffee-push).
 
@@ -72,7 +73,9 @@ def gripper_caging(
       action: (4,) the step's action (a[3] is the gripper effort).
       obj, obj_init, tcp, init_tcp, left_pad, right_pad: (3,) positions.
     Returns:
-      () caging-and-gripping reward in [0, 1] (high density unless `medium_density`).
+      () caging-and-gripping reward in [0, 1]: high density (averaged with the caging term) unless
+      `medium_density` (averaged with a reach term) or `low_density` (neither, as shelf-place's
+      `high_density=False` call).
     """
     caging_lr = [
         tolerance(
@@ -98,6 +101,8 @@ def gripper_caging(
             jnp.abs(tcp_to_obj_init - object_reach_radius),
         )
         return (caging_and_gripping + reach) / 2.0
+    if low_density:
+        return caging_and_gripping
     return (caging_and_gripping + caging) / 2.0
 
 

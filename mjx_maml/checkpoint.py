@@ -33,22 +33,24 @@ class Checkpointer:
     def latest_step(self) -> int | None:
         return self._manager.latest_step()
 
-    def restore_latest(self, template: TrainState) -> TrainState:
+    def restore_latest(self, template: TrainState, context: str = "--resume") -> TrainState:
         """The newest finalised checkpoint, restored into `template`'s tree structure and dtypes.
+
+        `context` prefixes the error messages (the operation that needed the checkpoint).
 
         Raises:
           ValueError: if there is no checkpoint, or it cannot be read or does not match `template`.
         """
         step = self.latest_step()
         if step is None:
-            raise ValueError(f"--resume: no checkpoint in {self.directory}")
+            raise ValueError(f"{context}: no checkpoint in {self.directory}")
         abstract = jax.tree.map(ocp.utils.to_shape_dtype_struct, template)
         try:
             restored = self._manager.restore(step, args=ocp.args.StandardRestore(abstract))
         except Exception as err:  # orbax raises many types (FileNotFoundError, ValueError, tensorstore errors)
-            raise ValueError(f"--resume: checkpoint {self.directory / str(step)} is corrupt or incompatible: {err}") from err
+            raise ValueError(f"{context}: checkpoint {self.directory / str(step)} is corrupt or incompatible: {err}") from err
         if int(restored.iteration) != step:
-            raise ValueError(f"--resume: checkpoint {self.directory / str(step)} holds iteration {int(restored.iteration)}")
+            raise ValueError(f"{context}: checkpoint {self.directory / str(step)} holds iteration {int(restored.iteration)}")
         return restored
 
     def close(self) -> None:

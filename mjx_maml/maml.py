@@ -146,6 +146,29 @@ class MetaLearner(NamedTuple):
     env_steps_per_iteration: int
 
 
+def make_inner_sgd(config: MAMLConfig, policy: GaussianMLP, n_steps: int) -> Callable:
+    """The inner update of one task: `(params, traj, adv) -> params` after `n_steps` full-batch SGD steps.
+
+    Each step is `params - config.inner_lr * grad` of minus `losses.inner_objective(config.estimator)`
+    (clip `config.clip`) on the task's (E, T) samples `traj` with advantages `adv` (E, T); `traj.logp`
+    (the sampling log-probs) stays the ratio's denominator in every step. Differentiable in `params`.
+    """
+
+    def inner_loss(params, traj: Trajectory, adv):
+        mean, log_std = policy.apply(params, traj.obs)
+        logp = gaussian_log_prob(mean, log_std, traj.action)
+        return -losses.inner_objective(config.estimator, logp, traj.logp, adv, config.clip)
+
+    def update(params, traj: Trajectory, adv):
+        def sgd_step(p, _):
+            grads = jax.grad(inner_loss)(p, traj, adv)
+            return jax.tree.map(lambda w, g: w - config.inner_lr * g, p, grads), None
+
+        return jax.lax.scan(sgd_step, params, None, length=n_steps)[0]
+
+    return update
+
+
 def make_meta_learner(config: MAMLConfig, env: VectorEnv, task_set: TaskSet, mesh: Mesh | None = None) -> MetaLearner:
     """Builds the trainer.
 
@@ -180,18 +203,11 @@ def make_meta_learner(config: MAMLConfig, env: VectorEnv, task_set: TaskSet, mes
         mean, log_std = policy.apply(params, traj_obs)
         return gaussian_log_prob(mean, log_std, traj_action)
 
+    inner_sgd = make_inner_sgd(config, policy, config.adapt_steps * config.ppo_epochs)
+
     def adapt_one(theta, traj: Trajectory, adv):
         """phi(theta) of one task from its (E, T) pre-adaptation samples."""
-
-        def inner_loss(phi):
-            logp = logp_of(phi, traj.obs, traj.action)
-            return -losses.inner_objective(config.estimator, logp, traj.logp, adv, config.clip)
-
-        def sgd_step(phi, _):
-            grads = jax.grad(inner_loss)(phi)
-            return jax.tree.map(lambda p, g: p - config.inner_lr * g, phi, grads), None
-
-        phi, _ = jax.lax.scan(sgd_step, theta, None, length=config.adapt_steps * config.ppo_epochs)
+        phi = inner_sgd(theta, traj, adv)
         if config.estimator == "first_order":
             phi = jax.tree.map(lambda t, p: t + jax.lax.stop_gradient(p - t), theta, phi)
         return phi

@@ -8,7 +8,7 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
-from mjx_maml.policy import sample_action
+from mjx_maml.policy import gaussian_log_prob, sample_action
 
 
 class VectorEnv(Protocol):
@@ -54,6 +54,7 @@ def rollout(
     tasks: Any,
     task_rngs: jax.Array,
     horizon: int,
+    deterministic: bool = False,
 ) -> Trajectory:
     """Runs `horizon` steps of every env from a reset, each task with its own params and noise.
 
@@ -66,6 +67,8 @@ def rollout(
         split over devices samples exactly what the whole batch would. The env's reset gets the
         first task's key (the Meta-World envs' reset is deterministic).
       horizon: steps per episode T.
+      deterministic: take the mean action (no noise; `logp` is then the density at the mean), as
+        evaluation episodes do.
 
     Returns:
       The Trajectory (N, E, T, ...).
@@ -78,7 +81,10 @@ def rollout(
     def step(state, rngs):
         obs = state.obs.reshape(n_tasks, episodes, -1)
         mean, log_std = jax.vmap(apply_fn)(params, obs)
-        action, logp = jax.vmap(sample_action)(rngs, mean, log_std[:, None, :])
+        if deterministic:
+            action, logp = mean, gaussian_log_prob(mean, log_std[:, None, :], mean)
+        else:
+            action, logp = jax.vmap(sample_action)(rngs, mean, log_std[:, None, :])
         state = env.step(state, jnp.clip(action, -1.0, 1.0).reshape(env.batch_size, -1))
         reward = state.reward.reshape(n_tasks, episodes)
         success = state.info["success"].reshape(n_tasks, episodes)

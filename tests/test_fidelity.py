@@ -123,3 +123,24 @@ def test_ml1_task_vectors_equal_metaworld(name, seed):
     k = len(registry.family_class(name).rand_low)
     np.testing.assert_allclose(np.asarray(task_set.train_tasks.rand_vec)[:, :k], train, atol=1e-7)
     np.testing.assert_allclose(np.asarray(task_set.test_tasks.rand_vec)[:, :k], test, atol=1e-7)
+
+
+def test_ml10_task_vectors_equal_metaworld():
+    """ML10(seed=42): train/test families in Meta-World's order and each family's 50 task vectors."""
+    seed = 42
+    with np.load(DATA / "tasksets.npz") as sets:
+        recorded = {split: [str(n) for n in sets[f"ML10/{split}_env_names"]] for split in ("train", "test")}
+        vectors = {
+            split: {name: sets[f"ML10/seed{seed}/{split}/{name}"] for name in recorded[split]} for split in ("train", "test")
+        }
+    task_set = benchmarks.get("ML10", seed)
+    for split in ("train", "test"):
+        assert list(task_set.families(split)) == recorded[split]
+        tasks = task_set.tasks(split)
+        rand_vec = np.asarray(tasks.rand_vec).reshape(len(recorded[split]), benchmarks.N_GOALS, -1)
+        family = np.asarray(tasks.family).reshape(len(recorded[split]), benchmarks.N_GOALS)
+        for i, name in enumerate(recorded[split]):
+            k = len(registry.family_class(name).rand_low)
+            assert (family[i] == registry.family_index(name)).all()
+            np.testing.assert_allclose(rand_vec[i, :, :k], vectors[split][name], atol=1e-7, err_msg=f"{split}/{name}")
+        assert not np.asarray(tasks.goal_observable).any()

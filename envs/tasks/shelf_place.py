@@ -1,0 +1,86 @@
+"""shelf-place-v3 (docs/tasks.md): pick the cube up and put it on the shelf's middle board (within 7 cm).
+
+The cube (half-size 2 cm, 10 g) has Meta-World's inertia of 1e5, so it effectively only translates. The
+shelf (`shelf`, placed per task) is visual except its middle board, which the cube collides with so a
+cube released there rests on it. Measured in Meta-World under the scripted policy, only the table and
+the fingers touch the cube (success comes while the cube is still held, above the board).
+"""
+
+import jax.numpy as jnp
+
+from envs import rewards, scene
+from envs.base import SawyerEnv, scipy_quat_from_matrix
+
+OBJ_QPOS = 9  # start of the cube's free joint
+TARGET_RADIUS = 0.05
+GOAL_HEIGHT = 0.3  # the goal site above the shelf body: shelf = task goal - (0, 0, 0.3)
+
+_COL = 'contype="0" conaffinity="0" solref="0.01 1" solimp="0.99 0.99 0.01"'
+_VIS = 'contype="0" conaffinity="0" rgba=".6 .45 .3 1"'
+SHELF_BODIES = f"""
+    <body name="obj" pos="0 0.6 0.02">
+      <freejoint name="objjoint"/>
+      <inertial pos="0 0 0" mass="0.01" diaginertia="100000 100000 100000"/>
+      <geom name="objGeom" type="box" size="0.02 0.02 0.02" rgba="0 0 1 1" friction="2 0.1 0.002" {_COL}/>
+    </body>
+    <body name="shelf" pos="0 0.8 0">
+      <geom name="shelf_board" type="box" pos="0 -0.015 0.24" size="0.1 0.095 0.01" rgba=".6 .45 .3 1"
+            friction="1 0.005 0.0001" {_COL}/>
+      <geom type="box" pos="-0.11 0 0.32" size="0.01 0.1 0.32" {_VIS}/>
+      <geom type="box" pos="0.11 0 0.32" size="0.01 0.1 0.32" {_VIS}/>
+      <geom type="box" pos="0 0 0.65" size="0.12 0.1 0.01" {_VIS}/>
+      <geom type="box" pos="0 -0.015 0.05" size="0.1 0.095 0.01" {_VIS}/>
+      <geom type="box" pos="0 0.09 0.32" size="0.1 0.01 0.32" {_VIS}/>
+      <geom type="box" pos="0 -0.008 0.021" size="0.1 0.088 0.021" {_VIS}/>
+      <site name="goal" pos="0 0 {GOAL_HEIGHT}" size="0.02" rgba="0 0.8 0 1"/>
+    </body>
+"""
+
+
+class ShelfPlaceV3(SawyerEnv):
+    name = "shelf-place-v3"
+    rand_low = (-0.1, 0.5, 0.019, -0.1, 0.8, 0.299)
+    rand_high = (0.1, 0.6, 0.021, 0.1, 0.9, 0.301)
+    goal_low = (-0.1, 0.8, 0.299)
+    goal_high = (0.1, 0.9, 0.301)
+    min_object_goal_xy = 0.1  # Meta-World redraws while cube and goal are within 10 cm (never, in range)
+
+    def scene_spec(self):
+        pairs = (("table_top", "objGeom"),) + scene.finger_pairs("objGeom") + (("objGeom", "shelf_board"),)
+        return scene.SceneSpec(name=self.name, bodies=SHELF_BODIES, pairs=pairs)
+
+    def layout(self, rand_vec, settled_qpos):
+        # The task vector's cube z is ignored: the cube keeps its settled height (and orientation).
+        obj_init = jnp.array([rand_vec[0], rand_vec[1], settled_qpos[OBJ_QPOS + 2]])
+        qpos = settled_qpos.at[OBJ_QPOS : OBJ_QPOS + 3].set(obj_init)
+        target = rand_vec[3:6]
+        shelf = target - jnp.array([0.0, 0.0, GOAL_HEIGHT])
+        return qpos, {"shelf": shelf}, {"target_pos": target, "obj_init_pos": obj_init}
+
+    def object_pose(self, data):
+        body, geom = self.mj_model.body("obj").id, self.mj_model.geom("objGeom").id
+        return data.xpos[body], scipy_quat_from_matrix(data.geom_xmat[geom].reshape(3, 3))
+
+    def reward(self, obs, action, live, episode):
+        obj, tcp, target, obj_init = obs[4:7], live["tcp"], episode["target_pos"], episode["obj_init_pos"]
+        obj_to_target = jnp.linalg.norm(obj - target)
+        tcp_to_obj = jnp.linalg.norm(obj - tcp)
+        in_place = rewards.tolerance(obj_to_target, (0.0, TARGET_RADIUS), jnp.linalg.norm(obj_init - target))
+        grasp = rewards.gripper_caging(
+            action, obj, obj_init, tcp, episode["init_tcp"], live["left_pad"], live["right_pad"],
+            obj_radius=0.02, pad_success_thresh=0.05, object_reach_radius=0.01, xz_thresh=0.01, low_density=True,
+        )
+        reward = rewards.hamacher_product(grasp, in_place)
+        # Below z 0.24 within 15 cm of the goal in x: in front of the goal (up to 15 cm) in_place is cut, the
+        # more the lower and further out; behind the goal it is 0 (only the lift bonus reads the cut value).
+        under = (0.0 < obj[2]) & (obj[2] < 0.24) & (target[0] - 0.15 < obj[0]) & (obj[0] < target[0] + 0.15)
+        front = under & (target[1] - 3 * TARGET_RADIUS < obj[1]) & (obj[1] < target[1])
+        z_scaling = (0.24 - obj[2]) / 0.24
+        y_scaling = (obj[1] - (target[1] - 3 * TARGET_RADIUS)) / (3 * TARGET_RADIUS)
+        bound_loss = rewards.hamacher_product(y_scaling, z_scaling)
+        in_place = jnp.where(front, jnp.clip(in_place - bound_loss, 0.0, 1.0), in_place)
+        in_place = jnp.where(under & (obj[1] > target[1]), 0.0, in_place)
+        lifted = (tcp_to_obj < 0.025) & (obs[3] > 0) & (obj[2] - 0.01 > obj_init[2])
+        reward = jnp.where(lifted, reward + 1.0 + 5.0 * in_place, reward)
+        reward = jnp.where(obj_to_target < TARGET_RADIUS, 10.0, reward)
+        return reward, (obj_to_target <= 0.07).astype(jnp.float32)

@@ -1,0 +1,131 @@
+"""Per-task policy improvement measured step by step, on device: the core of evaluation.
+
+`update_curve` runs U updates of N tasks' own params in one `lax.scan`. At every step u = 0..U-1 it
+(1) plays one deterministic (mean-action) evaluation episode per task with the current params if u is
+one of the requested evaluation steps (a `lax.cond`: other steps skip it, which keeps 500-update
+baselines cheap), (2) rolls out E FRESH stochastic episodes per task with them, (3) fits advantages
+on that data and (4) applies one update; after the last update it evaluates once more if U is requested. Each update therefore sees only
+data of the params it improves (unlike the trainer's `adapt_steps > 1`, which reuses the
+pre-adaptation data). The update rule is a parameter: MAML-PPO's inner SGD step
+(`mjx_maml.maml.make_inner_sgd`) or a from-scratch PPO step with an optimiser (`mjx_maml.baseline`).
+
+One deterministic episode per task and step suffices: the resets of Meta-World's envs (and of the test
+point mass) are deterministic given the task, so further mean-action episodes would repeat it.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+from mjx_maml.rollout import Trajectory, VectorEnv, rollout
+
+# (params_i, opt_state_i, traj_i (E, T, ...), adv_i (E, T)) -> (params_i, opt_state_i), one task.
+Update = Callable[[Any, Any, Trajectory, jax.Array], tuple[Any, Any]]
+# (obs (E, T, O), reward (E, T)) -> adv (E, T), one task.
+AdvantageFn = Callable[[jax.Array, jax.Array], jax.Array]
+
+
+@struct.dataclass
+class Curve:
+    """Results of U updates of N tasks; eval row i is measured with the params after `eval_steps[i]` updates.
+
+    Attributes:
+      eval_steps: the S update counts evaluated, ascending (static).
+      eval_return: (S, N) undiscounted return of the deterministic episode over the horizon.
+      eval_success: (S, N) 1.0 if the episode succeeded at any step (Meta-World's success).
+      eval_length: (S, N) int32 steps up to and including the first success (the horizon if none):
+        the episode's length under Meta-World's evaluation-time terminate-on-success.
+      eval_return_to_success: (S, N) return of those `eval_length` steps.
+      data_return: (U, N) mean return of the E stochastic episodes that update u + 1 was fitted on.
+      data_success: (U, N) their mean success.
+    """
+
+    eval_steps: tuple[int, ...] = struct.field(pytree_node=False)
+    eval_return: jax.Array
+    eval_success: jax.Array
+    eval_length: jax.Array
+    eval_return_to_success: jax.Array
+    data_return: jax.Array
+    data_success: jax.Array
+
+
+def deterministic_summary(traj: Trajectory) -> tuple[jax.Array, jax.Array, jax.Array, jax.Array]:
+    """(return, success, length, return_to_success), each (N,), of (N, 1, T) deterministic episodes."""
+    reward, success = traj.reward[:, 0], traj.success[:, 0]
+    horizon = reward.shape[-1]
+    succeeded = success.max(-1)
+    length = jnp.where(succeeded > 0, jnp.argmax(success > 0, axis=-1) + 1, horizon).astype(jnp.int32)
+    until = jnp.arange(horizon)[None, :] < length[:, None]
+    return reward.sum(-1), succeeded, length, jnp.where(until, reward, 0.0).sum(-1)
+
+
+def update_curve(
+    env: VectorEnv,
+    eval_env: VectorEnv,
+    apply_fn: Callable,
+    update: Update,
+    advantage_fn: AdvantageFn,
+    params: Any,
+    opt_state: Any,
+    tasks: Any,
+    rng: jax.Array,
+    n_updates: int,
+    horizon: int,
+    eval_steps: tuple[int, ...] | None = None,
+) -> Curve:
+    """U = n_updates fresh-data updates of every task's params, evaluated after `eval_steps` of them.
+
+    Args:
+      env: batch env of N * E envs (E episodes per task, consecutive) for the stochastic rollouts.
+      eval_env: batch env of N envs (one deterministic episode per task).
+      apply_fn: `(params, obs) -> (mean, log_std)` of the policy.
+      update: one update of one task (vmapped over the N tasks here).
+      advantage_fn: advantages of one task's episodes.
+      params, opt_state: per-task initial params and optimiser state, leading axis N on every leaf.
+      tasks: (N,) env tasks in the envs' (family-major) layout.
+      rng: PRNGKey of the stochastic rollouts (one split per step and task).
+      n_updates: U >= 0.
+      horizon: env steps per episode.
+      eval_steps: update counts in [0, U] after which to play the deterministic episode (default:
+        every one, 0..U).
+
+    Returns:
+      The Curve. Jittable with `n_updates`, `horizon` and `eval_steps` static.
+
+    Raises:
+      ValueError: if an eval step is outside [0, U].
+    """
+    eval_steps = tuple(range(n_updates + 1)) if eval_steps is None else tuple(sorted(set(eval_steps)))
+    if any(not 0 <= k <= n_updates for k in eval_steps):
+        raise ValueError(f"eval_steps {eval_steps} must lie in [0, {n_updates}] (the number of updates)")
+    n_tasks = jax.tree.leaves(params)[0].shape[0]
+    episodes = env.batch_size // n_tasks
+    env_tasks = jax.tree.map(lambda x: jnp.repeat(x, episodes, axis=0), tasks)
+    eval_keys = jax.random.split(jax.random.PRNGKey(0), n_tasks)  # unused by mean actions; reset key only
+
+    def evaluate(p):
+        return deterministic_summary(rollout(eval_env, apply_fn, p, tasks, eval_keys, horizon, deterministic=True))
+
+    def skip(p):
+        return jax.tree.map(lambda x: jnp.zeros(x.shape, x.dtype), jax.eval_shape(evaluate, p))
+
+    def step(carry, inputs):
+        (p, o), (key, do_eval) = carry, inputs
+        measured = jax.lax.cond(do_eval, evaluate, skip, p)
+        traj = rollout(env, apply_fn, p, env_tasks, jax.random.split(key, n_tasks), horizon)
+        adv = jax.vmap(advantage_fn)(traj.obs, traj.reward)
+        p, o = jax.vmap(update)(p, o, traj, adv)
+        data = (traj.reward.sum(-1).mean(-1), traj.success.max(-1).mean(-1))
+        return (p, o), (measured, data)
+
+    do_eval = jnp.isin(jnp.arange(n_updates), jnp.asarray(eval_steps, jnp.int32))
+    (params, _), (measured, data) = jax.lax.scan(step, (params, opt_state), (jax.random.split(rng, n_updates), do_eval))
+    rows = jnp.asarray([k for k in eval_steps if k < n_updates], jnp.int32)
+    measured = tuple(m[rows] for m in measured)
+    if n_updates in eval_steps:
+        measured = tuple(jnp.concatenate([m, f[None]]) for m, f in zip(measured, evaluate(params)))
+    return Curve(eval_steps, *measured, data[0], data[1])

@@ -1,0 +1,82 @@
+"""A Brax `Env` over one of our MJX task families, so `brax.training.agents.ppo.train` can train it.
+
+Brax's PPO wraps the env itself (`brax.envs.training.wrap`: VmapWrapper, EpisodeWrapper with
+`episode_length` / `action_repeat`, AutoResetWrapper), so the adapter is a single, unbatched env:
+`reset(rng) -> brax State` draws a fresh task variant from Meta-World's ranges
+(`envs.sample_tasks`) with part of `rng` and resets to it; `step(state, action)` steps the family's
+env. Our env State travels whole as the brax State's `pipeline_state` (AutoResetWrapper swaps it
+for the first state of the episode when done). Observations are the 39-d Meta-World vector, actions
+4-d in [-1, 1]; `metrics` carries the step's `success` and `reward`.
+
+    env = BraxAdapter("reach-v3")
+    install_jax_compat()  # brax 0.14.2's ppo.train still calls jax.device_put_replicated
+    make_policy, params, metrics = brax.training.agents.ppo.train.train(env, num_timesteps=..., episode_length=150, ...)
+"""
+
+from __future__ import annotations
+
+import jax
+import numpy as np
+from brax.envs.base import Env, State
+from jax.sharding import Mesh, NamedSharding, PartitionSpec
+
+import envs
+
+
+def _device_put_replicated(x, devices):
+    """JAX's documented drop-in for the removed `jax.device_put_replicated`: a leading device axis."""
+    sharding = NamedSharding(Mesh(np.asarray(devices), ("replica",)), PartitionSpec("replica"))
+    return jax.device_put(jax.tree.map(lambda a: np.stack([np.asarray(a)] * len(devices)), x), sharding)
+
+
+def install_jax_compat() -> None:
+    """Restores `jax.device_put_replicated` (removed in JAX 0.10), which brax 0.14.2's `ppo.train` calls.
+
+    Sets the attribute only where this JAX lacks it; a no-op on JAX versions that still have it.
+    """
+    try:
+        jax.device_put_replicated  # noqa: B018
+    except AttributeError:
+        jax.device_put_replicated = _device_put_replicated
+
+
+def _metrics(inner) -> dict[str, jax.Array]:
+    return {"success": inner.info["success"], "reward": inner.reward}
+
+
+class BraxAdapter(Env):
+    """Brax Env of one task family; every reset samples a new task variant.
+
+    Args:
+      name: task family, e.g. "reach-v3" (`envs.TASK_NAMES`).
+      goal_observable: put the goal into the observation (MT-style; the default, since a single PPO
+        policy cannot infer a hidden goal that changes every episode).
+    """
+
+    def __init__(self, name: str, goal_observable: bool = True) -> None:
+        self._name = name
+        self._env = envs.make(name)
+        self._goal_observable = goal_observable
+
+    def reset(self, rng: jax.Array) -> State:
+        task_rng, reset_rng = jax.random.split(rng)
+        task = jax.tree.map(lambda x: x[0], envs.sample_tasks(task_rng, self._name, 1, self._goal_observable))
+        inner = self._env.reset(reset_rng, task)
+        return State(pipeline_state=inner, obs=inner.obs, reward=inner.reward, done=inner.done, metrics=_metrics(inner))
+
+    def step(self, state: State, action: jax.Array) -> State:
+        """Steps the inner env; `state.info` (the brax wrappers' bookkeeping) is carried unchanged."""
+        inner = self._env.step(state.pipeline_state, action)
+        return state.replace(pipeline_state=inner, obs=inner.obs, reward=inner.reward, done=inner.done, metrics=_metrics(inner))
+
+    @property
+    def observation_size(self) -> int:
+        return envs.OBS_SIZE
+
+    @property
+    def action_size(self) -> int:
+        return envs.ACTION_SIZE
+
+    @property
+    def backend(self) -> str:
+        return "mjx"

@@ -1,0 +1,266 @@
+"""`mjx_maml.evaluate` end to end on a tiny point-mass run, its statistics and its failure modes."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import shutil
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from mjx_maml import adaptation, evaluate, report, stats, suites, train
+from mjx_maml.policy import GaussianMLP
+from mjx_maml.rollout import rollout
+from tests import pointmass
+
+RUN_ARGS = [
+    "--task-set", "test:pointmass2", "--iterations", "2", "--checkpoint-every", "1", "--meta-batch-size", "2",
+    "--episodes-per-task", "2", "--horizon", "10", "--hidden-sizes", "8", "--cpu-devices", "1",
+]
+EVAL_ARGS = ["--variants", "3", "--adapt-steps", "2", "--episodes", "2", "--horizon", "12", "--ppo.steps", "1", "3"]
+
+
+@pytest.fixture(autouse=True)
+def pointmass_suite(monkeypatch):
+    monkeypatch.setenv(suites.SUITE_MODULES_VAR, "tests.pointmass")
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    """A 2-iteration run on the two-family point mass."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv(suites.SUITE_MODULES_VAR, "tests.pointmass")
+        out = tmp_path_factory.mktemp("run") / "run"
+        train.main([*RUN_ARGS, "--out-dir", str(out)])
+    return out
+
+
+@pytest.fixture(scope="module")
+def evaluated(run_dir, tmp_path_factory):
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv(suites.SUITE_MODULES_VAR, "tests.pointmass")
+        out = tmp_path_factory.mktemp("eval")
+        evaluate.main(["--run-dir", str(run_dir), "--out-dir", str(out), *EVAL_ARGS])
+    return out, json.loads((out / "eval.json").read_text())
+
+
+def table_cells(markdown: str) -> dict[str, dict[str, str]]:
+    """{row label: {column: cell}} of the first markdown table."""
+    text = markdown[markdown.index("|"):]
+    lines = text.split("\n\n")[0].splitlines()
+    header = [c.strip() for c in lines[0].strip("|").split("|")]
+    return {cells[0]: dict(zip(header[1:], cells[1:]))
+            for cells in ([c.strip() for c in line.strip("|").split("|")] for line in lines[2:])}
+
+
+def test_end_to_end_outputs_match_eval_json(evaluated):
+    out, result = evaluated
+    for name in ("eval.json", "table.md", "adaptation.png", "learning_curves.png"):
+        assert (out / name).stat().st_size > 0
+    assert result["families"] == ["reach", "reach-left"]
+    assert result["maml"]["steps"] == [0, 1, 2]
+    assert result["ppo"]["steps"] == [0, 1, 2, 3] and result["ppo"]["report_steps"] == [1, 3]
+    assert len(result["ppo"]["training"]["return"]) == 3
+    for section in ("maml", "ppo"):
+        for key in ("success", "return"):
+            for family in ("reach", "reach-left", "all"):
+                assert len(result[section][key][family]) == len(result[section]["steps"])
+                assert all(e["n"] == (6 if family == "all" else 3) for e in result[section][key][family])
+
+    table2 = (out / "table.md").read_text().split("## Table II")[1]
+    rows = table_cells(table2)
+    assert list(rows) == ["PPO 1 steps", "PPO 3 steps", "MAML-PPO 2 steps"]
+    for label, section, step in (("PPO 1 steps", "ppo", 1), ("PPO 3 steps", "ppo", 3), ("MAML-PPO 2 steps", "maml", 2)):
+        for family in ("reach", "reach-left"):
+            e = report.at_step(result[section], "success", family, step)
+            mean, lo, hi = map(float, re.match(r"([\d.]+) \[([\d.]+), ([\d.]+)\]", rows[label][family]).groups())
+            assert (mean, lo, hi) == pytest.approx((100 * e["mean"], 100 * e["lo"], 100 * e["hi"]), abs=0.051)
+
+    fig = report.adaptation_figure(result)
+    ax_return, ax_success = fig.axes[0], fig.axes[len(result["families"])]  # first family's column
+    maml_ret = [e["mean"] for e in result["maml"]["return"]["reach"]]
+    np.testing.assert_allclose(ax_return.lines[0].get_ydata(), maml_ret)
+    np.testing.assert_allclose(ax_success.lines[0].get_ydata(), [100 * e["mean"] for e in result["maml"]["success"]["reach"]])
+    np.testing.assert_allclose(ax_return.lines[1].get_ydata(), [e["mean"] for e in result["ppo"]["return"]["reach"][:3]])
+
+    metrics = report.read_metrics(result["run"]["dir"] + "/metrics.jsonl")
+    fig = report.learning_curve_figure(result, metrics)
+    np.testing.assert_allclose(fig.axes[0].lines[0].get_ydata(), stats.moving_average([m["post_return"] for m in metrics], 10))
+    np.testing.assert_allclose(fig.axes[1].lines[1].get_ydata(), 100 * stats.moving_average(result["ppo"]["training"]["success"], 10))
+    assert fig.axes[0].get_xscale() == "log"
+
+
+def test_ppo_baseline_on_fewer_variants(run_dir, tmp_path):
+    out = tmp_path / "few"
+    evaluate.main(["--run-dir", str(run_dir), "--out-dir", str(out), *EVAL_ARGS, "--ppo.variants", "2"])
+    result = json.loads((out / "eval.json").read_text())
+    assert result["variants_per_family"] == 3 and result["ppo_variants_per_family"] == 2
+    assert all(e["n"] == 2 for e in result["ppo"]["success"]["reach"])
+    assert all(e["n"] == 3 for e in result["maml"]["success"]["reach"])
+
+
+def test_metaworld_protocol(run_dir, tmp_path):
+    out = tmp_path / "mw"
+    evaluate.main([
+        "--run-dir", str(run_dir), "--out-dir", str(out), "--protocol", "metaworld", "--no-baseline", "--horizon", "12",
+        "--metaworld.num-evals", "2", "--metaworld.meta-batch-size", "4", "--metaworld.total-tasks-per-cls", "8",
+        "--metaworld.adaptation-episodes", "2",
+    ])
+    result = json.loads((out / "eval.json").read_text())
+    assert result["variants_per_family"] == 4  # 2 rounds x 2 sub-envs per family
+    assert result["maml"]["steps"] == [0, 1] and "ppo" not in result
+    assert all(e["n"] == 2 and e["method"] == "student-t" for e in result["maml"]["success"]["all"])
+    assert list(table_cells((out / "table.md").read_text().split("## Table II")[1])) == ["MAML-PPO 1 steps"]
+
+
+def test_metaworld_indices_deal_goals_like_metaworld():
+    protocol = evaluate.MetaWorldProtocol(num_evals=4, meta_batch_size=4, total_tasks_per_cls=8)
+    index = evaluate.metaworld_indices(np.random.default_rng(0), 2, protocol, 50).reshape(2, 4, 2)
+    for f in range(2):
+        for j in range(2):  # sub-env j cycles through goals j::2 of the first 8, each once per pass
+            assert sorted(index[f, :, j]) == list(range(j, 8, 2))
+    with pytest.raises(ValueError, match="meta_batch_size 3 must divide over the 2 test families"):
+        evaluate.metaworld_indices(np.random.default_rng(0), 2, evaluate.MetaWorldProtocol(meta_batch_size=3), 50)
+
+
+def test_wilson_interval_known_values():
+    assert stats.wilson_interval(0, 10) == pytest.approx((0.0, 0.27753), abs=1e-5)
+    assert stats.wilson_interval(5, 10) == pytest.approx((0.23659, 0.76341), abs=1e-5)
+    assert stats.wilson_interval(10, 10) == pytest.approx((0.72247, 1.0), abs=1e-5)
+    e = stats.rate_estimate(np.array([1, 0, 1, 1]))
+    assert (e.mean, e.n, e.method) == (0.75, 4, "wilson") and e.lo < 0.75 < e.hi
+    with pytest.raises(ValueError, match="0/1 values"):
+        stats.rate_estimate(np.array([0.5]))
+    with pytest.raises(ValueError, match="successes=3, n=2"):
+        stats.wilson_interval(3, 2)
+
+
+def test_student_t_interval():
+    e = stats.mean_estimate(np.array([1.0, 2.0, 3.0]))
+    half = 4.302653 * 1.0 / math.sqrt(3)  # t_{0.975, 2} * s / sqrt(n)
+    assert (e.mean, e.lo, e.hi) == pytest.approx((2.0, 2.0 - half, 2.0 + half), abs=1e-5)
+    single = stats.mean_estimate(np.array([4.0])).to_json()
+    assert single["mean"] == 4.0 and single["lo"] is None and single["hi"] is None
+    with pytest.raises(ValueError, match="finite"):
+        stats.mean_estimate(np.array([np.nan]))
+
+
+def test_metaworld_counted_episodes_and_moving_average():
+    # sub-env 1 succeeds after 2 steps: its episodes end at 2, 4, 6, before sub-env 0's first (at 7)
+    assert stats.metaworld_counted_episodes(np.array([7, 2]), 3)[0].tolist() == [1, 1, 1]
+    # ties go to the lower sub-env index: ends 3 (j=0), 3 (j=1), 6 (j=0)
+    sub_env, end = stats.metaworld_counted_episodes(np.array([3, 3]), 3)
+    assert sub_env.tolist() == [0, 1, 0] and end.tolist() == [3, 3, 6]
+    np.testing.assert_allclose(stats.moving_average(np.array([1.0, 3.0, 5.0, 7.0]), 2), [1.0, 2.0, 4.0, 6.0])
+
+
+def tiny_setup(n_per_family=2, episodes=2, horizon=8):
+    suite = pointmass.make_suite(("reach", "reach-left"), 0)
+    families = suite.task_set.test_families
+    env, eval_env = suite.make_env(families, n_per_family * episodes), suite.make_env(families, n_per_family)
+    tasks = suite.task_set.sample(jax.random.PRNGKey(0), "test", n_per_family)
+    policy = GaussianMLP(env.action_size, (8,))
+    params = policy.init(jax.random.PRNGKey(1), jnp.zeros((env.observation_size,)))
+    n = 2 * n_per_family
+    return env, eval_env, tasks, policy, jax.tree.map(lambda x: jnp.broadcast_to(x, (n,) + x.shape), params), horizon
+
+
+def test_evaluation_episodes_take_the_mean_action():
+    env, eval_env, tasks, policy, params, horizon = tiny_setup()
+    keys = jax.random.split(jax.random.PRNGKey(3), 4)
+    traj = rollout(eval_env, policy.apply, params, tasks, keys, horizon, deterministic=True)
+    mean, _ = jax.vmap(policy.apply)(params, traj.obs)
+    np.testing.assert_allclose(traj.action, mean, rtol=1e-5, atol=1e-7)  # same op, compiled elsewhere
+    other = rollout(eval_env, policy.apply, params, tasks, jax.random.split(jax.random.PRNGKey(4), 4), horizon, deterministic=True)
+    np.testing.assert_array_equal(traj.reward, other.reward)
+
+
+def test_every_update_gets_fresh_rollouts_and_step_zero_is_deterministic():
+    env, eval_env, tasks, policy, params, horizon = tiny_setup()
+
+    def identity(p, o, traj, adv):
+        return p, o
+
+    def curve(seed):
+        return adaptation.update_curve(env, eval_env, policy.apply, identity, lambda obs, r: r, params, (), tasks,
+                                       jax.random.PRNGKey(seed), 3, horizon)
+
+    a, b = curve(0), curve(1)
+    # params never change: every evaluation equals the first, for any rollout key
+    for c in (a, b):
+        np.testing.assert_array_equal(c.eval_return, np.broadcast_to(a.eval_return[0], c.eval_return.shape))
+    # the same params collect different (fresh) data at every step
+    assert a.data_return.shape == (3, 4)
+    assert len({tuple(np.asarray(row).round(6)) for row in a.data_return}) == 3
+
+
+def test_evaluating_only_some_steps_gives_those_rows_of_the_full_curve():
+    env, eval_env, tasks, policy, params, horizon = tiny_setup()
+
+    def nudge(p, o, traj, adv):  # params change every update, so every row differs
+        return jax.tree.map(lambda x: x + 0.1 * traj.reward.mean(), p), o
+
+    def curve(eval_steps):
+        return adaptation.update_curve(env, eval_env, policy.apply, nudge, lambda obs, r: r, params, (), tasks,
+                                       jax.random.PRNGKey(0), 3, horizon, eval_steps)
+
+    full, some = curve(None), curve((3, 1))
+    assert full.eval_steps == (0, 1, 2, 3) and some.eval_steps == (1, 3)
+    np.testing.assert_allclose(some.eval_return, full.eval_return[np.array([1, 3])], rtol=1e-6)
+    np.testing.assert_array_equal(some.data_return, full.data_return)
+    with pytest.raises(ValueError, match=r"eval_steps \(4,\) must lie in \[0, 3\]"):
+        curve((4,))
+
+
+def test_maml_adaptation_uses_the_rollouts_and_step_zero_ignores_the_key(run_dir):
+    run, suite = evaluate.load_run(run_dir)
+    config = evaluate.EvalConfig(run_dir=run_dir, variants=2, adapt_steps=2, episodes=2, horizon=8)
+    plan = evaluate.make_plan(config, run, suite.task_set)
+    families = suite.task_set.test_families
+    env, eval_env = suite.make_env(families, 4), suite.make_env(families, 2)
+    a = evaluate.maml_curve(run, env, eval_env, plan, jax.random.PRNGKey(0))
+    b = evaluate.maml_curve(run, env, eval_env, plan, jax.random.PRNGKey(1))
+    np.testing.assert_array_equal(a.eval_return[0], b.eval_return[0])
+    assert not np.array_equal(a.eval_return[1:], b.eval_return[1:])
+
+
+def run_main(argv, capsys) -> str:
+    with pytest.raises(SystemExit) as exc:
+        evaluate.main(argv)
+    assert exc.value.code == 2
+    return capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--adapt-steps", "-1"], "adapt_steps (K) must be an integer >= 0; got -1"),
+        (["--variants", "0"], "variants (N) must be a positive integer; got 0"),
+        (["--report-steps", "7"], r"report_steps [7] outside [0, 5]"),
+        (["--protocol", "metaworld", "--metaworld.num-evals", "0"], "metaworld.num_evals must be a positive integer; got 0"),
+        (["--ppo.lr", "0"], "ppo lr must be > 0; got 0.0"),
+        (["--ppo.variants", "-1"], "ppo variants must be >= 0 (0: all); got -1"),
+        (["--protocol", "metaworld", "--ppo.variants", "2"], "ppo.variants must be 0 under 'metaworld'; got 2"),
+    ],
+)
+def test_bad_config_values_are_named(args, message, tmp_path, capsys):
+    assert message in run_main(["--run-dir", str(tmp_path), *args], capsys)
+
+
+def test_missing_run_dir(tmp_path, capsys):
+    assert f"run dir {tmp_path / 'nope'} does not exist" in run_main(["--run-dir", str(tmp_path / "nope")], capsys)
+    assert "config.json is missing" in run_main(["--run-dir", str(tmp_path)], capsys)
+
+
+def test_corrupt_checkpoint(run_dir, tmp_path, capsys):
+    copy = tmp_path / "run"
+    shutil.copytree(run_dir, copy, ignore=shutil.ignore_patterns("eval"))
+    for path in (copy / "checkpoints" / "2").rglob("*"):
+        if path.is_file():
+            path.write_bytes(b"garbage")
+    err = run_main(["--run-dir", str(copy), *EVAL_ARGS], capsys)
+    assert f"evaluate {copy}: checkpoint {copy / 'checkpoints' / '2'} is corrupt or incompatible" in err
