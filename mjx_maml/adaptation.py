@@ -110,22 +110,30 @@ def update_curve(
     def evaluate(p):
         return deterministic_summary(rollout(eval_env, apply_fn, p, tasks, eval_keys, horizon, deterministic=True))
 
-    def skip(p):
+    def skip_eval(p):
         return jax.tree.map(lambda x: jnp.zeros(x.shape, x.dtype), jax.eval_shape(evaluate, p))
 
-    def step(carry, inputs):
-        (p, o), (key, do_eval) = carry, inputs
-        measured = jax.lax.cond(do_eval, evaluate, skip, p)
+    def improve(p, o, key):
+        """Fresh stochastic episodes with p, their advantages, one update; and the data's stats."""
         traj = rollout(env, apply_fn, p, env_tasks, jax.random.split(key, n_tasks), horizon)
         adv = jax.vmap(advantage_fn)(traj.obs, traj.reward)
         p, o = jax.vmap(update)(p, o, traj, adv)
-        data = (traj.reward.sum(-1).mean(-1), traj.success.max(-1).mean(-1))
+        return p, o, (traj.reward.sum(-1).mean(-1), traj.success.max(-1).mean(-1))
+
+    def skip_update(p, o, key):
+        return p, o, jax.tree.map(lambda x: jnp.zeros(x.shape, x.dtype), jax.eval_shape(improve, p, o, key)[2])
+
+    def step(carry, inputs):
+        (p, o), (key, do_eval, do_update) = carry, inputs
+        measured = jax.lax.cond(do_eval, evaluate, skip_eval, p)
+        p, o, data = jax.lax.cond(do_update, improve, skip_update, p, o, key)
         return (p, o), (measured, data)
 
-    do_eval = jnp.isin(jnp.arange(n_updates), jnp.asarray(eval_steps, jnp.int32))
-    (params, _), (measured, data) = jax.lax.scan(step, (params, opt_state), (jax.random.split(rng, n_updates), do_eval))
-    rows = jnp.asarray([k for k in eval_steps if k < n_updates], jnp.int32)
-    measured = tuple(m[rows] for m in measured)
-    if n_updates in eval_steps:
-        measured = tuple(jnp.concatenate([m, f[None]]) for m, f in zip(measured, evaluate(params)))
+    # U + 1 scan steps (the last only evaluates), so each env's rollout is compiled once.
+    counts = jnp.arange(n_updates + 1)
+    do_eval, do_update = jnp.isin(counts, jnp.asarray(eval_steps, jnp.int32)), counts < n_updates
+    keys = jax.random.split(rng, n_updates + 1)
+    _, (measured, data) = jax.lax.scan(step, (params, opt_state), (keys, do_eval, do_update))
+    measured = tuple(m[jnp.asarray(eval_steps, jnp.int32)] for m in measured)
+    data = tuple(d[:n_updates] for d in data)
     return Curve(eval_steps, *measured, data[0], data[1])

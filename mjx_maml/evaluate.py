@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -100,6 +101,13 @@ class EvalConfig:
       horizon: env steps per episode (0: the run's horizon; metaworld.horizon under "metaworld").
       seed: seeds the variant draw, the rollouts' noise and the baseline's init.
       baseline: also run PPO from scratch on the same variants.
+      baseline_from: an earlier eval.json of the same run config whose PPO results to reuse instead of
+        training PPO again (PPO from scratch does not depend on the checkpoint): its variants, seed,
+        episodes, horizon, protocol, PPO settings and the run's task set and algorithm settings must
+        equal this evaluation's.
+      compile_cache: JAX's persistent compilation cache directory (empty: off), so a re-evaluation
+        of the same shapes skips MJX's minutes-long CPU compiles (default: $MJX_MAML_JAX_CACHE or
+        ~/.cache/mjx_maml/jax, the tests' cache).
       ppo: the baseline's settings.
       metaworld: settings of the "metaworld" protocol.
     """
@@ -114,6 +122,8 @@ class EvalConfig:
     horizon: int = 0
     seed: int = 0
     baseline: bool = True
+    baseline_from: Path | None = None
+    compile_cache: str = os.environ.get("MJX_MAML_JAX_CACHE", str(Path.home() / ".cache" / "mjx_maml" / "jax"))
     ppo: PPOConfig = PPOConfig()
     metaworld: MetaWorldProtocol = MetaWorldProtocol()
 
@@ -340,6 +350,29 @@ def section(curve: Curve, steps: list[int], families: tuple[str, ...], config: E
     return out
 
 
+# eval.json entries that must agree for an earlier evaluation's PPO results to be reused.
+BASELINE_KEYS = ("families", "variants_per_family", "ppo_variants_per_family", "episodes_per_update", "horizon", "protocol")
+
+
+def reused_baseline(path: Path, result: dict) -> dict:
+    """The "ppo" section of the eval.json at `path`, checked against this evaluation's `result`.
+
+    Raises:
+      ValueError: if the file is unreadable, has no PPO results, or was made with other settings.
+    """
+    try:
+        earlier = json.loads(Path(path).read_text())
+        section = earlier["ppo"]
+    except (OSError, json.JSONDecodeError, KeyError) as err:
+        raise ValueError(f"--baseline-from {path}: not an eval.json with PPO results ({err!r})") from err
+    diffs = [k for k in BASELINE_KEYS if earlier.get(k) != result[k]]
+    diffs += [f"run.{k}" for k in ("task_set", "seed", "maml") if earlier["run"].get(k) != result["run"][k]]
+    diffs += [f"config.{k}" for k in ("seed", "ppo") if earlier["config"].get(k) != result["config"][k]]
+    if diffs:
+        raise ValueError(f"--baseline-from {path}: made with other settings ({', '.join(diffs)} differ)")
+    return section
+
+
 def intervals(protocol: str) -> dict[str, str]:
     if protocol == "variants":
         return {"success": "Wilson score over variants", "return": "Student t over variants"}
@@ -349,6 +382,9 @@ def intervals(protocol: str) -> dict[str, str]:
 def evaluate(config: EvalConfig) -> dict:
     """Runs the evaluation and writes its outputs; returns the eval.json dict."""
     t_start = time.perf_counter()
+    if config.compile_cache:
+        jax.config.update("jax_compilation_cache_dir", config.compile_cache)
+        jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
     run, suite = load_run(config.run_dir)
     families = tuple(suite.task_set.test_families)
     plan = make_plan(config, run, suite.task_set)
@@ -377,7 +413,10 @@ def evaluate(config: EvalConfig) -> dict:
     result["maml"]["data"] = {
         "return": np.asarray(maml.data_return).mean(-1).tolist(), "success": np.asarray(maml.data_success).mean(-1).tolist()
     }
-    if config.baseline:
+    if config.baseline and config.baseline_from:
+        result["ppo"] = reused_baseline(config.baseline_from, result)
+        result["ppo_reused_from"] = str(config.baseline_from)
+    elif config.baseline:
         t0 = time.perf_counter()
         ppo_plan = first_variants(plan, len(families), ppo_variants(config, plan))
         ppo_steps = [s for s in sorted(set(config.steps) | set(config.ppo.steps)) if s <= config.ppo.n_updates]

@@ -94,6 +94,18 @@ def test_end_to_end_outputs_match_eval_json(evaluated):
     assert fig.axes[0].get_xscale() == "log"
 
 
+def test_baseline_reused_from_an_earlier_evaluation(run_dir, evaluated, tmp_path, capsys):
+    earlier_dir, earlier = evaluated
+    out = tmp_path / "reuse"
+    evaluate.main(["--run-dir", str(run_dir), "--out-dir", str(out), *EVAL_ARGS, "--baseline-from", str(earlier_dir / "eval.json")])
+    result = json.loads((out / "eval.json").read_text())
+    assert result["ppo"] == earlier["ppo"] and result["maml"] == earlier["maml"]
+    assert "ppo_s" not in result["wall_clock"]
+    other = [*EVAL_ARGS[:-3], "--ppo.steps", "1", "2", "--baseline-from", str(earlier_dir / "eval.json")]
+    err = run_main(["--run-dir", str(run_dir), "--out-dir", str(tmp_path / "bad"), *other], capsys)
+    assert "made with other settings (config.ppo differ)" in err
+
+
 def test_ppo_baseline_on_fewer_variants(run_dir, tmp_path):
     out = tmp_path / "few"
     evaluate.main(["--run-dir", str(run_dir), "--out-dir", str(out), *EVAL_ARGS, "--ppo.variants", "2"])
