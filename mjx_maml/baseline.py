@@ -24,7 +24,7 @@ import jax.numpy as jnp
 import optax
 
 from mjx_maml import losses
-from mjx_maml.policy import GaussianMLP, gaussian_log_prob
+from mjx_maml.policy import GaussianMLP, action_log_prob
 from mjx_maml.rollout import Trajectory
 
 Optimizer = Literal["adam", "sgd"]
@@ -76,8 +76,7 @@ def make_ppo_update(policy: GaussianMLP, optimizer: optax.GradientTransformation
     """
 
     def loss(params, traj: Trajectory, adv):
-        mean, log_std = policy.apply(params, traj.obs)
-        return -losses.outer_objective(gaussian_log_prob(mean, log_std, traj.action), traj.logp, adv, clip)
+        return -losses.outer_objective(action_log_prob(policy, params, traj.obs, traj.action), traj.logp, adv, clip)
 
     def update(params, opt_state, traj: Trajectory, adv):
         def epoch(carry, _):

@@ -34,7 +34,7 @@ from flax import struct
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from mjx_maml import advantages, losses
-from mjx_maml.policy import GaussianMLP, gaussian_log_prob
+from mjx_maml.policy import GaussianMLP, action_log_prob
 from mjx_maml.rollout import Trajectory, VectorEnv, episode_stats, rollout
 
 
@@ -155,8 +155,7 @@ def make_inner_sgd(config: MAMLConfig, policy: GaussianMLP, n_steps: int) -> Cal
     """
 
     def inner_loss(params, traj: Trajectory, adv):
-        mean, log_std = policy.apply(params, traj.obs)
-        logp = gaussian_log_prob(mean, log_std, traj.action)
+        logp = action_log_prob(policy, params, traj.obs, traj.action)
         return -losses.inner_objective(config.estimator, logp, traj.logp, adv, config.clip)
 
     def update(params, traj: Trajectory, adv):
@@ -199,10 +198,6 @@ def make_meta_learner(config: MAMLConfig, env: VectorEnv, task_set: TaskSet, mes
     policy = GaussianMLP(env.action_size, tuple(config.hidden_sizes), config.init_log_std)
     optimizer = optax.adam(config.outer_lr)
 
-    def logp_of(params, traj_obs, traj_action):
-        mean, log_std = policy.apply(params, traj_obs)
-        return gaussian_log_prob(mean, log_std, traj_action)
-
     inner_sgd = make_inner_sgd(config, policy, config.adapt_steps * config.ppo_epochs)
 
     def adapt_one(theta, traj: Trajectory, adv):
@@ -217,7 +212,7 @@ def make_meta_learner(config: MAMLConfig, env: VectorEnv, task_set: TaskSet, mes
     def meta_loss(theta, pre: Trajectory, pre_adv, post: Trajectory, post_adv):
         """Minus the mean over tasks of the outer PPO surrogate of phi_i(theta) on post_i."""
         phi = adapt(theta, pre, pre_adv)
-        logp = jax.vmap(logp_of)(phi, post.obs, post.action)
+        logp = jax.vmap(action_log_prob, in_axes=(None, 0, 0, 0))(policy, phi, post.obs, post.action)
         per_task = jax.vmap(losses.outer_objective, in_axes=(0, 0, 0, None))(logp, post.logp, post_adv, config.clip)
         return -per_task.mean()
 

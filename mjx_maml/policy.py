@@ -60,3 +60,9 @@ def sample_action(rng: jax.Array, mean: jax.Array, log_std: jax.Array) -> tuple[
     """
     action = mean + jnp.exp(log_std) * jax.random.normal(rng, mean.shape, mean.dtype)
     return action, gaussian_log_prob(mean, log_std, action)
+
+
+def action_log_prob(policy: GaussianMLP, params, obs: jax.Array, action: jax.Array) -> jax.Array:
+    """Log-density (nats) of `action` (..., A) under `policy` with `params` at `obs` (..., O)."""
+    mean, log_std = policy.apply(params, obs)
+    return gaussian_log_prob(mean, log_std, action)
