@@ -130,8 +130,12 @@ class SteppingProgram:
         sharded = self._shard(local, (P("batch"), P(None, "batch")), (P("batch"), P(None, "batch")))
         return jax.jit(sharded, donate_argnums=0)
 
-    def measure(self, repeats: int) -> dict:
-        """Compiles and times the scan; returns timings (compile excluded from the step rates)."""
+    def measure(self, repeats: int, compile_only: bool = False) -> dict:
+        """Compiles and times the scan; returns timings (compile excluded from the step rates).
+
+        With `compile_only`, returns after the compile (trace/lower and compile times only): with
+        JAX's persistent compilation cache on, this fills the cache for a later timed run.
+        """
         tasks = jax.device_put(self.tasks(), self.sharding(P("batch")))
         actions = jax.device_put(self.actions(), self.sharding(P(None, "batch")))
         state = jax.block_until_ready(self.reset_fn()(tasks))
@@ -141,6 +145,8 @@ class SteppingProgram:
         t1 = time.perf_counter()
         compiled = lowered.compile()
         t2 = time.perf_counter()
+        if compile_only:
+            return {"compile_only": True, "trace_lower_s": t1 - t0, "compile_s": t2 - t1, "peak_memory_bytes": peak_memory_bytes()}
         state, rewards = compiled(state, actions)  # warm-up
         jax.block_until_ready(rewards)
         times = []

@@ -91,13 +91,15 @@ def worker(spec: dict) -> dict:
     batch, block = plan(len(families), spec["requested_batch"], n_devices, chunk)
     load_before = common.load_average()
     program = common.SteppingProgram(families, batch, spec["steps"], n_devices, block)
-    result = program.measure(spec["repeats"])
+    result = program.measure(spec["repeats"], spec["compile_only"])
     return {**result, "batch": batch, "block": block, "load_before": load_before, "load_after": common.load_average(), "machine": common.machine_info()}
 
 
 def fmt_row(row: dict) -> str:
     if "error" in row:
         rate = f"{'-':>12} {'-':>12} {'-':>9} {'-':>8} {'-':>8}  {row['error']}"
+    elif row.get("compile_only"):
+        rate = f"{'-':>12} {'-':>12} {row['compile_s']:9.1f} {'-':>8} {row['block']:8d}  compile only"
     else:
         rate = (
             f"{row['env_steps_per_s']:12.0f} {row['physics_steps_per_s']:12.0f} {row['compile_s']:9.1f} "
@@ -119,6 +121,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--steps", type=int, default=50, help="env steps per timed scan")
     parser.add_argument("--repeats", type=int, default=3, help="timed runs per measurement (after one warm-up)")
     parser.add_argument("--timeout", type=float, default=420.0, help="seconds per measurement before its process is killed")
+    parser.add_argument("--compile-only", action="store_true", help="compile each measurement's program and stop (fills JAX's persistent compilation cache when JAX_COMPILATION_CACHE_DIR is set; see gpu_session.sh)")
     parser.add_argument("--out", type=Path, help="write all results as JSON here")
     parser.add_argument("--worker", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -149,7 +152,7 @@ def main(argv: list[str] | None = None) -> None:
             n_devices = args.devices if variant == "sharded" else 1
             flags = f"--xla_force_host_platform_device_count={n_devices}" if variant == "sharded" else ""
             for requested in sizes:
-                spec = {"families": families, "requested_batch": requested, "chunk": args.chunk, "devices": n_devices, "steps": args.steps, "repeats": args.repeats}
+                spec = {"families": families, "requested_batch": requested, "chunk": args.chunk, "devices": n_devices, "steps": args.steps, "repeats": args.repeats, "compile_only": args.compile_only}
                 start = time.perf_counter()
                 result = common.run_worker(Path(__file__), spec, args.timeout, flags)
                 machine = result.pop("machine", machine)

@@ -23,6 +23,7 @@ Examples:
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import sys
 import time
@@ -133,11 +134,19 @@ def pieces(config: MAMLConfig, env, task_set, learner):
     return sample, do_rollout, task_adv, adapt, outer, broadcast, task_keys
 
 
-def timed(fn, *args, repeats: int) -> tuple[float, float, object]:
-    """(compile s, median run s, output) of jitted fn on args; one untimed warm-up run."""
+def timed(fn, *args, repeats: int, compile_only: bool = False) -> tuple[float, float, object]:
+    """(compile s, median run s, output) of jitted fn on args; one untimed warm-up run.
+
+    With `compile_only`: (compile s, nan, the output's shapes and shardings) without running fn;
+    args may be such `jax.ShapeDtypeStruct`s, which lower to the same program as the arrays would.
+    """
     t0 = time.perf_counter()
     compiled = fn.lower(*args).compile()
     compile_s = time.perf_counter() - t0
+    if compile_only:
+        shapes = jax.eval_shape(fn, *args)
+        out = jax.tree.map(lambda s, sharding: jax.ShapeDtypeStruct(s.shape, s.dtype, sharding=sharding), shapes, compiled.output_shardings)
+        return compile_s, float("nan"), out
     out = jax.block_until_ready(compiled(*args))
     times = []
     for _ in range(repeats):
@@ -154,6 +163,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--repeats", type=int, default=2, help="timed runs per piece after one warm-up run")
     parser.add_argument("--skip-pieces", action="store_true", help="time only the single jitted meta_iteration")
     parser.add_argument("--skip-total", action="store_true", help="time only the separately jitted pieces")
+    parser.add_argument("--compile-only", action="store_true", help="compile every program and stop (fills JAX's persistent compilation cache when JAX_COMPILATION_CACHE_DIR is set; see gpu_session.sh)")
     parser.add_argument("--out", type=Path, help="write the results as JSON here")
     args = parser.parse_args(argv)
 
@@ -170,8 +180,10 @@ def main(argv: list[str] | None = None) -> None:
         "size": args.size,
         "description": desc,
         "env_steps_per_iteration": learner.env_steps_per_iteration,
+        "compile_only": args.compile_only,
         "pieces": {},
     }
+    measure = functools.partial(timed, repeats=args.repeats, compile_only=args.compile_only)
 
     if not args.skip_pieces:
         sample, do_rollout, task_adv, adapt, outer, broadcast, task_keys = pieces(config, env, task_set, learner)
@@ -180,16 +192,16 @@ def main(argv: list[str] | None = None) -> None:
         env_tasks = sample(task_rng)
         theta = train_state.params
         stages = {}
-        stages["pre_rollout"] = timed(do_rollout, broadcast(theta), env_tasks, task_keys(pre_rng), repeats=args.repeats)
+        stages["pre_rollout"] = measure(do_rollout, broadcast(theta), env_tasks, task_keys(pre_rng))
         pre = stages["pre_rollout"][2]
-        stages["pre_adv"] = timed(task_adv, pre, repeats=args.repeats)
+        stages["pre_adv"] = measure(task_adv, pre)
         pre_adv = stages["pre_adv"][2]
-        stages["adapt"] = timed(adapt, theta, pre, pre_adv, repeats=args.repeats)
+        stages["adapt"] = measure(adapt, theta, pre, pre_adv)
         phi = stages["adapt"][2]
-        stages["post_rollout"] = timed(do_rollout, phi, env_tasks, task_keys(post_rng), repeats=args.repeats)
+        stages["post_rollout"] = measure(do_rollout, phi, env_tasks, task_keys(post_rng))
         post = stages["post_rollout"][2]
-        stages["post_adv"] = timed(task_adv, post, repeats=args.repeats)
-        stages["outer"] = timed(outer, theta, train_state.opt_state, pre, pre_adv, post, stages["post_adv"][2], repeats=args.repeats)
+        stages["post_adv"] = measure(task_adv, post)
+        stages["outer"] = measure(outer, theta, train_state.opt_state, pre, pre_adv, post, stages["post_adv"][2])
         for name, (compile_s, run_s, _) in stages.items():
             result["pieces"][name] = {"compile_s": compile_s, "run_s": run_s}
             print(f"  {name:<13} {run_s:9.3f} s   (compile {compile_s:6.1f} s)", flush=True)
@@ -197,7 +209,7 @@ def main(argv: list[str] | None = None) -> None:
         print(f"  {'sum':<13} {result['pieces_sum_s']:9.3f} s   | load {common.load_average()}", flush=True)
 
     if not args.skip_total:
-        compile_s, run_s, _ = timed(learner.meta_iteration, train_state, jax.random.PRNGKey(2), repeats=args.repeats)
+        compile_s, run_s, _ = measure(learner.meta_iteration, train_state, jax.random.PRNGKey(2))
         result["total"] = {"compile_s": compile_s, "run_s": run_s, "env_steps_per_s": learner.env_steps_per_iteration / run_s}
         print(f"  {'meta_iteration':<13} {run_s:9.3f} s   (compile {compile_s:6.1f} s) "
               f"= {result['total']['env_steps_per_s']:.0f} env-steps/s | load {common.load_average()}", flush=True)
