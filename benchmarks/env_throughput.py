@@ -91,7 +91,7 @@ def worker(spec: dict) -> dict:
     batch, block = plan(len(families), spec["requested_batch"], n_devices, chunk)
     load_before = common.load_average()
     program = common.SteppingProgram(families, batch, spec["steps"], n_devices, block)
-    result = program.measure(spec["repeats"], spec["compile_only"])
+    result = program.measure(spec["repeats"], spec.get("compile_only", False))
     return {**result, "batch": batch, "block": block, "load_before": load_before, "load_after": common.load_average(), "machine": common.machine_info()}
 
 
