@@ -156,6 +156,11 @@ def timed(fn, *args, repeats: int, compile_only: bool = False) -> tuple[float, f
     return compile_s, float(np.median(times)), out
 
 
+def nan_to_none(tree):
+    """The result with NaN floats (the run times of --compile-only) as None, so the JSON is standard."""
+    return jax.tree.map(lambda x: None if isinstance(x, float) and x != x else x, tree)
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__.split("\n\n", 1)[1])
     parser.add_argument("--size", choices=("ml10", "default"), default="ml10")
@@ -216,7 +221,7 @@ def main(argv: list[str] | None = None) -> None:
     result["peak_memory_bytes"] = common.peak_memory_bytes()
     result["load_average_end"] = common.load_average()
     if args.out:
-        args.out.write_text(json.dumps(result, indent=1))
+        args.out.write_text(json.dumps(nan_to_none(result), indent=1))
 
 
 if __name__ == "__main__":

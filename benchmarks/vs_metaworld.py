@@ -5,6 +5,8 @@ random-action stream (`common.action_stream`, handed to Meta-World as a .npy fil
 
   Meta-World, 1 process       one env, `env.step` only (resets excluded), `--mw-steps` steps
   Meta-World, 1 per core      gymnasium `AsyncVectorEnv` with one worker process per core
+  Meta-World, independent     one process per core, each stepping its own env with no
+                              communication (the ceiling of any Meta-World sampler on these cores)
   ours                        `env_throughput`'s measurement at `--batch`, both cores: the best of
                               vmap (1 device) and sharded (2 host devices)
 
@@ -21,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
 import os
 import subprocess
 import sys
@@ -69,7 +72,30 @@ def metaworld_worker(spec: dict) -> dict:
         vec.step(actions[:, t])
     per_core = n_proc * steps / (time.perf_counter() - start)
     vec.close()
-    return {"mw_1proc": single, "mw_per_core": per_core, "processes": n_proc}
+
+    # n_proc processes, each stepping its own env with no communication: Meta-World's ceiling on
+    # n_proc cores (what a sampler with one independent env per core could reach).
+    ctx = multiprocessing.get_context("fork")
+    barrier, finished = ctx.Barrier(n_proc + 1), ctx.Queue()
+
+    def step_alone(i):
+        env = make(i)()
+        env.reset(seed=0)
+        barrier.wait()
+        for t in range(steps):
+            env.step(actions[i, t])
+        finished.put(time.perf_counter())  # CLOCK_MONOTONIC: comparable across processes
+
+    procs = [ctx.Process(target=step_alone, args=(i,)) for i in range(n_proc)]
+    for proc in procs:
+        proc.start()
+    barrier.wait()
+    start = time.perf_counter()
+    last = max(finished.get() for _ in procs)
+    for proc in procs:
+        proc.join()
+    independent = n_proc * steps / (last - start)
+    return {"mw_1proc": single, "mw_per_core": per_core, "mw_independent": independent, "processes": n_proc}
 
 
 def ensure_venv(venv: Path) -> Path:
@@ -96,7 +122,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--tasks", default="", help="comma-separated tasks (default: every task in envs.TASK_NAMES)")
     parser.add_argument("--metaworld-venv", type=Path, default=DEFAULT_VENV)
     parser.add_argument("--mw-steps", type=int, default=500, help="Meta-World steps per env (one episode: 500)")
-    parser.add_argument("--processes", type=int, default=os.cpu_count(), help="AsyncVectorEnv workers (default: one per core)")
+    parser.add_argument("--processes", type=int, default=os.cpu_count(), help="Meta-World processes of the AsyncVectorEnv and the independent runs (default: one per core)")
     parser.add_argument("--batch", type=int, default=1024, help="our batch size")
     parser.add_argument("--steps", type=int, default=20, help="our env steps per timed scan")
     parser.add_argument("--repeats", type=int, default=2)
@@ -118,7 +144,8 @@ def main(argv: list[str] | None = None) -> None:
     mw_version = subprocess.run([str(python), "-c", "import metaworld, mujoco, gymnasium as g; print(metaworld.__version__ if hasattr(metaworld, '__version__') else '3.1.1', mujoco.__version__, g.__version__)"], capture_output=True, text=True).stdout.strip()
     rows, machine = [], None
     print(f"Meta-World (metaworld, mujoco, gymnasium): {mw_version}", flush=True)
-    print(f"{'task':<24} {'MW 1proc':>9} {'MW x' + str(args.processes):>9} {'ours vmap':>10} {'ours shard':>10} {'ours best':>10} {'ratio':>7}  load", flush=True)
+    n = args.processes
+    print(f"{'task':<24} {'MW 1proc':>9} {f'MW vec x{n}':>10} {f'MW indep x{n}':>12} {'ours vmap':>10} {'ours shard':>10} {'ours best':>10} {'/MW vec':>8} {'/MW best':>8}  load", flush=True)
     with tempfile.TemporaryDirectory() as tmp:
         actions_path = Path(tmp) / "actions.npy"
         np.save(actions_path, common.action_stream(args.mw_steps))
@@ -135,11 +162,12 @@ def main(argv: list[str] | None = None) -> None:
                 ours[variant] = result
             rates = {v: r.get("env_steps_per_s", float("nan")) for v, r in ours.items()}
             best = max(rates.values())
-            mw_best = max(mw.get("mw_1proc", float("nan")), mw.get("mw_per_core", float("nan")))
-            row = {"task": task, "metaworld": mw, "ours": ours, "ours_best": best, "ratio_vs_mw_per_core": best / mw.get("mw_per_core", float("nan")), "ratio_vs_mw_best": best / mw_best, "load_before": load}
+            mw_rates = {k: mw.get(k, float("nan")) for k in ("mw_1proc", "mw_per_core", "mw_independent")}
+            mw_best = max(mw_rates.values())
+            row = {"task": task, "metaworld": mw, "ours": ours, "ours_best": best, "ratio_vs_mw_per_core": best / mw_rates["mw_per_core"], "ratio_vs_mw_best": best / mw_best, "load_before": load}
             rows.append(row)
-            print(f"{task:<24} {mw.get('mw_1proc', float('nan')):9.0f} {mw.get('mw_per_core', float('nan')):9.0f} {rates['vmap']:10.0f} {rates['sharded']:10.0f} {best:10.0f} {row['ratio_vs_mw_per_core']:7.2f}  {load}"
-                  + (f"  {mw['error']}" if "error" in mw else ""), flush=True)
+            print(f"{task:<24} {mw_rates['mw_1proc']:9.0f} {mw_rates['mw_per_core']:10.0f} {mw_rates['mw_independent']:12.0f} {rates['vmap']:10.0f} {rates['sharded']:10.0f} {best:10.0f} "
+                  f"{row['ratio_vs_mw_per_core']:8.2f} {row['ratio_vs_mw_best']:8.2f}  {load}" + (f"  {mw['error']}" if "error" in mw else ""), flush=True)
             if args.out:
                 args.out.write_text(json.dumps({"machine": machine, "metaworld_versions": mw_version, "command": " ".join(sys.argv), "batch": args.batch, "rows": rows}, indent=1))
 
