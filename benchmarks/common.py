@@ -6,6 +6,7 @@ Importing this module imports `envs` first, which sets XLA's CPU flags before JA
 
 from __future__ import annotations
 
+import concurrent.futures
 import datetime
 import functools
 import json
@@ -130,43 +131,60 @@ class SteppingProgram:
         sharded = self._shard(local, (P("batch"), P(None, "batch")), (P("batch"), P(None, "batch")))
         return jax.jit(sharded, donate_argnums=0)
 
-    def measure(self, repeats: int, compile_only: bool = False) -> dict:
-        """Compiles and times the scan; returns timings (compile excluded from the step rates).
-
-        With `compile_only`, returns after the compile (trace/lower and compile times only): with
-        JAX's persistent compilation cache on, this fills the cache for a later timed run.
-        """
+    def inputs(self):
+        """(reset state, actions) placed on the mesh, ready for `run_fn`."""
         tasks = jax.device_put(self.tasks(), self.sharding(P("batch")))
         actions = jax.device_put(self.actions(), self.sharding(P(None, "batch")))
-        state = jax.block_until_ready(self.reset_fn()(tasks))
-        run = self.run_fn()
-        t0 = time.perf_counter()
-        lowered = run.lower(state, actions)
-        t1 = time.perf_counter()
-        compiled = lowered.compile()
-        t2 = time.perf_counter()
-        if compile_only:
-            return {"compile_only": True, "trace_lower_s": t1 - t0, "compile_s": t2 - t1, "peak_memory_bytes": peak_memory_bytes()}
-        state, rewards = compiled(state, actions)  # warm-up
-        jax.block_until_ready(rewards)
-        times = []
-        for _ in range(repeats):
-            t = time.perf_counter()
-            state, rewards = compiled(state, actions)
-            jax.block_until_ready(rewards)
-            times.append(time.perf_counter() - t)
-        if not np.isfinite(np.asarray(rewards)).all():
-            raise FloatingPointError("non-finite rewards")
-        env_steps = self.batch_size * self.steps
-        return {
-            "trace_lower_s": t1 - t0,
-            "compile_s": t2 - t1,
-            "run_s": times,
-            "env_steps_per_s": env_steps / float(np.median(times)),
-            "env_steps_per_s_best": env_steps / min(times),
-            "physics_steps_per_s": FRAME_SKIP * env_steps / float(np.median(times)),
-            "peak_memory_bytes": peak_memory_bytes(),
-        }
+        return jax.block_until_ready(self.reset_fn()(tasks)), actions
+
+
+def measure_programs(programs: list[SteppingProgram], repeats: int, compile_only: bool = False) -> dict:
+    """Compiles the programs' scans (traced one by one, XLA-compiled in parallel threads) and times
+    running all of them back to back, `repeats` times after one warm-up; returns the timings (compile
+    excluded from the step rates). Several programs measure a mixed batch with one program per
+    family: the same device work as one mixed program, whose families' steps also run one after
+    another, but compiled side by side.
+
+    With `compile_only`, returns after the compile (trace/lower and compile times only): with JAX's
+    persistent compilation cache on, this fills the cache for a later timed run.
+    """
+    inputs = [program.inputs() for program in programs]
+    t0 = time.perf_counter()
+    lowered = [program.run_fn().lower(state, actions) for program, (state, actions) in zip(programs, inputs)]
+    t1 = time.perf_counter()
+    with concurrent.futures.ThreadPoolExecutor(len(lowered)) as pool:
+        compiled = list(pool.map(lambda lo: lo.compile(), lowered))
+    t2 = time.perf_counter()
+    timings = {"trace_lower_s": t1 - t0, "compile_s": t2 - t1}
+    if compile_only:
+        return {"compile_only": True, **timings, "peak_memory_bytes": peak_memory_bytes()}
+
+    states = [state for state, _ in inputs]
+
+    def run_all():
+        rewards = []
+        for k, (fn, (_, actions)) in enumerate(zip(compiled, inputs)):
+            states[k], reward = fn(states[k], actions)
+            rewards.append(reward)
+        return jax.block_until_ready(rewards)
+
+    run_all()  # warm-up
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        rewards = run_all()
+        times.append(time.perf_counter() - t)
+    if not all(np.isfinite(np.asarray(r)).all() for r in rewards):
+        raise FloatingPointError("non-finite rewards")
+    env_steps = sum(program.batch_size * program.steps for program in programs)
+    return {
+        **timings,
+        "run_s": times,
+        "env_steps_per_s": env_steps / float(np.median(times)),
+        "env_steps_per_s_best": env_steps / min(times),
+        "physics_steps_per_s": FRAME_SKIP * env_steps / float(np.median(times)),
+        "peak_memory_bytes": peak_memory_bytes(),
+    }
 
 
 # ----------------------------------------------------------------------------- machine and memory

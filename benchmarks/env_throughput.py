@@ -9,6 +9,10 @@ subprocess (so peak memory is per measurement and a hang is killed after `--time
            XLA_FLAGS=--xla_force_host_platform_device_count=N); the batch axis is sharded over a 1-D
            mesh (`NamedSharding` + `shard_map`), each device running the vmap variant on its share.
            On a GPU machine it uses that many GPUs, if present.
+  per-family  a mixed batch as one program per family (each the vmap variant on its family's
+           share), run one after another: the device work of the mixed program, whose families'
+           steps also run one after another, with the families compiled side by side in threads
+           (a 10-family program's compile grows with its families: RESULTS.md §7).
 
 Reported: env-steps/s (median and best of `--repeats` timed runs after one warm-up run), physics
 steps/s (x5 substeps), trace+lower and XLA compile time (excluded from the rates), peak memory
@@ -23,6 +27,7 @@ Examples:
   python benchmarks/env_throughput.py --out /tmp/cpu.json
   python benchmarks/env_throughput.py --tasks mixed --batch-sizes 448,512,1024,4096 --variants vmap
   python benchmarks/env_throughput.py --tasks mixed:ML10 --batch-sizes 8192,32768,131072 --variants vmap --steps 100
+  python benchmarks/env_throughput.py --tasks mixed:ML10 --batch-sizes 131072 --variants per-family
 """
 
 from __future__ import annotations
@@ -61,6 +66,7 @@ def mixed_families(token: str) -> tuple[str, ...]:
 # of one vmap over >= 448 envs (see RESULTS.md, "batch-size cliff"); chunks of 128 run at any size.
 CPU_CHUNK = 128
 AUTO = -1
+VARIANTS = ("vmap", "sharded", "per-family")
 
 
 def plan(n_families: int, requested: int, n_devices: int, chunk: int) -> tuple[int, int]:
@@ -88,10 +94,15 @@ def worker(spec: dict) -> dict:
         return {"error": f"needs {n_devices} devices; {jax.devices()[0].platform} has {len(jax.devices())}"}
     families = tuple(spec["families"])
     chunk = resolve_chunk(spec["chunk"], jax.devices()[0].platform)
-    batch, block = plan(len(families), spec["requested_batch"], n_devices, chunk)
     load_before = common.load_average()
-    program = common.SteppingProgram(families, batch, spec["steps"], n_devices, block)
-    result = program.measure(spec["repeats"], spec.get("compile_only", False))
+    if spec.get("per_family"):
+        per_family, block = plan(1, math.ceil(spec["requested_batch"] / len(families)), 1, chunk)
+        programs = [common.SteppingProgram((family,), per_family, spec["steps"], 1, block) for family in families]
+        batch = per_family * len(families)
+    else:
+        batch, block = plan(len(families), spec["requested_batch"], n_devices, chunk)
+        programs = [common.SteppingProgram(families, batch, spec["steps"], n_devices, block)]
+    result = common.measure_programs(programs, spec["repeats"], spec.get("compile_only", False))
     return {**result, "batch": batch, "block": block, "load_before": load_before, "load_after": common.load_average(), "machine": common.machine_info()}
 
 
@@ -105,17 +116,17 @@ def fmt_row(row: dict) -> str:
             f"{row['env_steps_per_s']:12.0f} {row['physics_steps_per_s']:12.0f} {row['compile_s']:9.1f} "
             f"{row['peak_memory_bytes'] / 2**20:8.0f} {row['block']:8d}  load {row['load_before']}"
         )
-    return f"{row['task']:<24} {row['variant']:<8} {row['batch']:>7} {rate}"
+    return f"{row['task']:<24} {row['variant']:<10} {row['batch']:>7} {rate}"
 
 
-HEADER = f"{'task':<24} {'variant':<8} {'batch':>7} {'env-steps/s':>12} {'phys-steps/s':>12} {'compile_s':>9} {'peak_MB':>8} {'chunk':>8}"
+HEADER = f"{'task':<24} {'variant':<10} {'batch':>7} {'env-steps/s':>12} {'phys-steps/s':>12} {'compile_s':>9} {'peak_MB':>8} {'chunk':>8}"
 
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__.split("\n\n", 1)[1])
     parser.add_argument("--tasks", default=",".join((*common.envs.TASK_NAMES, MIXED)), help=f"comma-separated task names and/or mixed batches: '{MIXED}' (every family), '{MIXED}:ML10', '{MIXED}:PAPER', '{MIXED}:MT10', '{MIXED}:a+b' (default: every task and mixed)")
     parser.add_argument("--batch-sizes", default="1,4,16,64,256,1024,4096", help="comma-separated batch sizes")
-    parser.add_argument("--variants", default="vmap,sharded", help="comma-separated: vmap, sharded")
+    parser.add_argument("--variants", default="vmap,sharded", help=f"comma-separated: {', '.join(VARIANTS)}")
     parser.add_argument("--devices", type=int, default=2, help="devices of the sharded variant (CPU: host devices)")
     parser.add_argument("--chunk", type=int, default=AUTO, help=f"envs per lax.map chunk per device (0: whole batch in one vmap; default: {CPU_CHUNK} on CPU, 0 on GPU)")
     parser.add_argument("--steps", type=int, default=50, help="env steps per timed scan")
@@ -141,8 +152,8 @@ def main(argv: list[str] | None = None) -> None:
         parser.error(str(err))
     sizes = [int(b) for b in args.batch_sizes.split(",")]
     variants = [v.strip() for v in args.variants.split(",")]
-    if set(variants) - {"vmap", "sharded"}:
-        parser.error(f"unknown variant in {variants}; allowed: vmap, sharded")
+    if set(variants) - set(VARIANTS):
+        parser.error(f"unknown variant in {variants}; allowed: {', '.join(VARIANTS)}")
 
     rows, machine = [], None
     print(HEADER, flush=True)
@@ -152,7 +163,10 @@ def main(argv: list[str] | None = None) -> None:
             n_devices = args.devices if variant == "sharded" else 1
             flags = f"--xla_force_host_platform_device_count={n_devices}" if variant == "sharded" else ""
             for requested in sizes:
-                spec = {"families": families, "requested_batch": requested, "chunk": args.chunk, "devices": n_devices, "steps": args.steps, "repeats": args.repeats, "compile_only": args.compile_only}
+                spec = {
+                    "families": families, "requested_batch": requested, "chunk": args.chunk, "devices": n_devices, "steps": args.steps,
+                    "repeats": args.repeats, "compile_only": args.compile_only, "per_family": variant == "per-family",
+                }
                 start = time.perf_counter()
                 result = common.run_worker(Path(__file__), spec, args.timeout, flags)
                 machine = result.pop("machine", machine)
