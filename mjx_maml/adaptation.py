@@ -121,7 +121,7 @@ def update_curve(
         return p, o, (traj.reward.sum(-1).mean(-1), traj.success.max(-1).mean(-1))
 
     def skip_update(p, o, key):
-        return p, o, jax.tree.map(lambda x: jnp.zeros(x.shape, x.dtype), jax.eval_shape(improve, p, o, key)[2])
+        return p, o, (jnp.zeros(n_tasks), jnp.zeros(n_tasks))
 
     def step(carry, inputs):
         (p, o), (key, do_eval, do_update) = carry, inputs
