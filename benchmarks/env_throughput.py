@@ -21,7 +21,7 @@ steps/s (x5 substeps), trace+lower and XLA compile time (excluded from the rates
 per family; batch sizes are rounded up to a multiple of
 (families x devices) and, when chunked, of the chunk; the table shows the size actually run.
 On CPU the per-device batch is stepped in `lax.map` chunks of 128 envs by default (`--chunk`):
-one vmap over >= 448 envs deadlocks XLA:CPU (RESULTS.md, "batch-size cliff").
+split over host devices, one vmap of 256 envs per device deadlocks XLA:CPU (RESULTS.md §1).
 
 Examples:
   python benchmarks/env_throughput.py --out /tmp/cpu.json
@@ -62,8 +62,9 @@ def mixed_families(token: str) -> tuple[str, ...]:
     if name not in BENCHMARK_MIXES and len(families) < 2:
         raise ValueError(f"unknown mix {token!r}; allowed: {MIXED}, " + ", ".join(f"{MIXED}:{k}" for k in BENCHMARK_MIXES) + f", {MIXED}:task+task+...")
     return tuple(common.envs.registry.check_name(f) for f in families)
-# Envs per lax.map chunk and device on CPU. XLA:CPU (jax 0.10.2) deadlocks executing the scanned step
-# of one vmap over >= 448 envs (see RESULTS.md, "batch-size cliff"); chunks of 128 run at any size.
+# Envs per lax.map chunk and device on CPU. Split over several host devices, XLA:CPU (jax 0.10.2)
+# deadlocks executing the scanned step of one vmap over 256 envs per device (on one device `envs`'
+# XLA flags fix the same deadlock at >= 448 envs; RESULTS.md §1); chunks of 128 run at any size.
 CPU_CHUNK = 128
 AUTO = -1
 VARIANTS = ("vmap", "sharded", "per-family")

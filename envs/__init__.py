@@ -15,20 +15,31 @@ import os
 
 
 def _configure_xla_cpu() -> None:
-    """Turns off XLA:CPU's fusion emitters for jaxlib 0.10, before JAX creates its CPU backend.
+    """Sets two XLA:CPU flags for jaxlib 0.10, before JAX creates its CPU backend.
 
-    With them (jaxlib 0.10's default) MJX's forward kinematics runs ~200x slower on CPU (measured:
-    27 ms vs 0.14 ms per kinematics call for the Sawyer scene on a 2-core EPYC). The flag only affects
-    CPU code generation; later XLA releases removed it and abort on unknown flags, so it is set for
-    jaxlib 0.10 only.
+    - `--xla_cpu_use_fusion_emitters=false`: with the fusion emitters (jaxlib 0.10's default) MJX's
+      forward kinematics runs ~200x slower on CPU (measured: 27 ms vs 0.14 ms per kinematics call
+      for the Sawyer scene on a 2-core EPYC).
+    - `--xla_cpu_enable_concurrency_optimized_scheduler=false`: with that scheduler, executing one
+      device's scanned env step vmapped over >= 448 envs deadlocks (every XLA thread parked, 0 %
+      CPU; benchmarks/RESULTS.md §1); without it the same program runs at 512 and 4096 envs at the
+      same speed as in chunks of 128. The batch split over several host devices still deadlocks at
+      256 envs per device, which `lax.map` chunks route around.
+
+    Both flags only affect CPU code generation. Later XLA releases removed the first and abort on
+    unknown flags, so they are set for jaxlib 0.10 only; a flag already in XLA_FLAGS is left as given.
     """
     try:
         version = tuple(int(p) for p in importlib.metadata.version("jaxlib").split(".")[:2])
     except (importlib.metadata.PackageNotFoundError, ValueError):
         return
+    if version != (0, 10):
+        return
     flags = os.environ.get("XLA_FLAGS", "")
-    if version == (0, 10) and "xla_cpu_use_fusion_emitters" not in flags:
-        os.environ["XLA_FLAGS"] = f"{flags} --xla_cpu_use_fusion_emitters=false".strip()
+    for name, value in (("xla_cpu_use_fusion_emitters", "false"), ("xla_cpu_enable_concurrency_optimized_scheduler", "false")):
+        if name not in flags:
+            flags = f"{flags} --{name}={value}".strip()
+    os.environ["XLA_FLAGS"] = flags
 
 
 _configure_xla_cpu()
