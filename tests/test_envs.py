@@ -113,7 +113,7 @@ def test_mixed_family_batch_equals_per_family_batches(get_family_env):
     for a in actions:
         state = step(state, jnp.concatenate([a, -a]))
         single_states = [f.step(s, x) for f, s, x in zip(singles, single_states, (a, -a))]
-    # The two programs are compiled separately, so float32 rounding may differ (1.2e-6 m seen).
+    # The two programs are compiled separately, so float32 rounding may differ (1.2e-6 seen).
     np.testing.assert_allclose(np.asarray(state.obs), np.concatenate([np.asarray(s.obs) for s in single_states]), atol=1e-5)
     np.testing.assert_allclose(np.asarray(state.reward), np.concatenate([np.asarray(s.reward) for s in single_states]), atol=1e-5)
 
