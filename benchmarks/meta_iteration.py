@@ -141,11 +141,11 @@ def timed(fn, *args, repeats: int, compile_only: bool = False) -> tuple[float, f
     args may be such `jax.ShapeDtypeStruct`s, which lower to the same program as the arrays would.
     """
     t0 = time.perf_counter()
-    compiled = fn.lower(*args).compile()
+    lowered = fn.lower(*args)
+    compiled = lowered.compile()
     compile_s = time.perf_counter() - t0
     if compile_only:
-        shapes = jax.eval_shape(fn, *args)
-        out = jax.tree.map(lambda s, sharding: jax.ShapeDtypeStruct(s.shape, s.dtype, sharding=sharding), shapes, compiled.output_shardings)
+        out = jax.tree.map(lambda s, sharding: jax.ShapeDtypeStruct(s.shape, s.dtype, sharding=sharding), lowered.out_info, compiled.output_shardings)
         return compile_s, float("nan"), out
     out = jax.block_until_ready(compiled(*args))
     times = []
