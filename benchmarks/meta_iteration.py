@@ -1,4 +1,4 @@
-"""Wall-clock of one MAML-PPO meta-iteration (`mjx_maml.maml.make_meta_learner`), split into pieces.
+"""Wall-clock of one MAML-PPO meta-iteration (`mjx_maml.agents.maml.MAMLLearner`), split into pieces.
 
 Sizes:
   ml10     ML10's per-iteration sample count: 20 tasks x 10 episodes x 500 steps, before and again
@@ -6,10 +6,10 @@ Sizes:
            2 tasks each, or the first N families of `envs.TASK_NAMES` x (20 / N) tasks each.
   default  the trainer's default (`mjx_maml.train.TrainConfig().maml` on its default task set).
 
-Pieces, each a separately jitted function timed on the outputs of the previous ones:
+Pieces, the learner's stages, each separately jitted and timed on the outputs of the previous ones:
   pre_rollout   `rollout` with theta (reset + horizon steps of every env and the policy)
   pre_adv       per-task linear baseline + GAE of the pre-adaptation data
-  adapt         the inner PPO steps: theta -> phi_i (`learner.adapt`)
+  adapt         the inner PPO steps: theta -> phi_i
   post_rollout  `rollout` with phi_i (the same compiled function as pre_rollout)
   post_adv      baseline + GAE of the post-adaptation data
   outer         `outer_epochs` x (meta-gradient through the inner steps + Adam update)
@@ -33,13 +33,12 @@ import common
 import jax
 import jax.numpy as jnp
 import numpy as np
-import optax
 
 from envs import benchmarks as mw_benchmarks
+from envs import layout
 from envs import registry
-from mjx_maml import advantages, suites
-from mjx_maml.maml import MAMLConfig, make_meta_learner
-from mjx_maml.rollout import rollout
+from mjx_maml import suites
+from mjx_maml.agents.maml import MAMLConfig, MAMLLearner
 from mjx_maml.train import TrainConfig
 
 ML10_TASKS = 20
@@ -51,7 +50,7 @@ def mixed_task_set(families: tuple[str, ...], seed: int = 0) -> mw_benchmarks.Ta
     """A TaskSet over `families` with Meta-World's seeded task vectors (goal hidden, as ML10)."""
     vecs = mw_benchmarks.meta_world_rand_vecs(families, seed)
     batches = [registry.make_tasks(name, v, goal_observable=False) for name, v in vecs.items()]
-    tasks = jax.tree.map(lambda *xs: jnp.concatenate(xs), *batches)
+    tasks = layout.concat_families(batches)
     return mw_benchmarks.TaskSet(f"mixed:{len(families)}", families, families, tasks, tasks)
 
 
@@ -92,46 +91,15 @@ def setup(size: str, families_spec: str):
     return config, env, task_set, desc
 
 
-def pieces(config: MAMLConfig, env, task_set, learner):
-    """The meta-iteration's stages as separately jitted functions (same maths as `meta_iteration`)."""
-    policy = learner.policy
-    n_tasks = len(task_set.train_families) * config.meta_batch_size
-    optimizer = optax.adam(config.outer_lr)
-
-    @jax.jit
-    def sample(rng):
-        tasks = task_set.sample(rng, "train", config.meta_batch_size)
-        return jax.tree.map(lambda x: jnp.repeat(x, config.episodes_per_task, axis=0), tasks)
-
-    @jax.jit
-    def do_rollout(params_per_task, env_tasks, task_rngs):
-        return rollout(env, policy.apply, params_per_task, env_tasks, task_rngs, config.horizon)
-
-    @jax.jit
-    def task_adv(traj):
-        return jax.vmap(advantages.task_advantages, in_axes=(0, 0, None, None, None))(
-            traj.obs, traj.reward, config.gamma, config.gae_lambda, config.baseline
-        )
-
-    adapt = jax.jit(learner.adapt)
-
-    @jax.jit
-    def outer(params, opt_state, pre, pre_adv, post, post_adv):
-        def epoch(carry, _):
-            params, opt_state = carry
-            loss, grads = jax.value_and_grad(learner.meta_loss)(params, pre, pre_adv, post, post_adv)
-            updates, opt_state = optimizer.update(grads, opt_state, params)
-            return (optax.apply_updates(params, updates), opt_state), loss
-
-        return jax.lax.scan(epoch, (params, opt_state), None, length=config.outer_epochs)
-
-    def broadcast(theta):
-        return jax.tree.map(lambda x: jnp.broadcast_to(x, (n_tasks,) + x.shape), theta)
-
-    def task_keys(rng):
-        return jax.random.split(rng, n_tasks)
-
-    return sample, do_rollout, task_adv, adapt, outer, broadcast, task_keys
+def pieces(learner: MAMLLearner):
+    """The meta-iteration's stages (`MAMLLearner`'s methods) as separately jitted functions."""
+    return (
+        jax.jit(learner.sample),
+        jax.jit(learner.rollout),
+        jax.jit(learner.advantages),
+        jax.jit(learner.adapt),
+        jax.jit(learner.outer_step),
+    )
 
 
 def timed(fn, *args, repeats: int, compile_only: bool = False) -> tuple[float, float, object]:
@@ -176,7 +144,7 @@ def main(argv: list[str] | None = None) -> None:
         config, env, task_set, desc = setup(args.size, args.families)
     except ValueError as err:
         parser.error(str(err))
-    learner = make_meta_learner(config, env, task_set)
+    learner = MAMLLearner(config, env, task_set)
     train_state = learner.init(jax.random.PRNGKey(0))
     print(desc, f"| {learner.env_steps_per_iteration} env steps per iteration | load {common.load_average()}", flush=True)
     result = {
@@ -191,19 +159,18 @@ def main(argv: list[str] | None = None) -> None:
     measure = functools.partial(timed, repeats=args.repeats, compile_only=args.compile_only)
 
     if not args.skip_pieces:
-        sample, do_rollout, task_adv, adapt, outer, broadcast, task_keys = pieces(config, env, task_set, learner)
-        rng = jax.random.PRNGKey(1)
-        task_rng, pre_rng, post_rng = jax.random.split(rng, 3)
-        env_tasks = sample(task_rng)
+        sample, do_rollout, task_adv, adapt, outer = pieces(learner)
+        tasks, pre_rngs, post_rngs = sample(jax.random.PRNGKey(1))
         theta = train_state.params
+        theta_per_task = jax.tree.map(lambda x: jnp.broadcast_to(x, (learner.n_tasks,) + x.shape), theta)
         stages = {}
-        stages["pre_rollout"] = measure(do_rollout, broadcast(theta), env_tasks, task_keys(pre_rng))
+        stages["pre_rollout"] = measure(do_rollout, theta_per_task, tasks, pre_rngs)
         pre = stages["pre_rollout"][2]
         stages["pre_adv"] = measure(task_adv, pre)
         pre_adv = stages["pre_adv"][2]
         stages["adapt"] = measure(adapt, theta, pre, pre_adv)
         phi = stages["adapt"][2]
-        stages["post_rollout"] = measure(do_rollout, phi, env_tasks, task_keys(post_rng))
+        stages["post_rollout"] = measure(do_rollout, phi, tasks, post_rngs)
         post = stages["post_rollout"][2]
         stages["post_adv"] = measure(task_adv, post)
         stages["outer"] = measure(outer, theta, train_state.opt_state, pre, pre_adv, post, stages["post_adv"][2])

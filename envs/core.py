@@ -73,6 +73,23 @@ class TaskEnv(Protocol):
     def step(self, state: State, action: jax.Array) -> State: ...
 
 
+class BatchEnv(Protocol):
+    """A batch of envs stepped together (`envs.VectorEnv`, or any env the trainer can drive).
+
+    `reset(rng, tasks)` and `step(state, actions)` act on `batch_size` envs at once; the state
+    exposes `obs` (batch, observation_size), `reward` (batch,) and `info["success"]` (batch,).
+    """
+
+    observation_size: int
+    action_size: int
+    episode_length: int
+    batch_size: int
+
+    def reset(self, rng: jax.Array, tasks: Any) -> Any: ...
+
+    def step(self, state: Any, actions: jax.Array) -> Any: ...
+
+
 def sanitize_action(action: jax.Array) -> jax.Array:
     """Checks the shape at trace time and makes the values safe.
 

@@ -1,6 +1,8 @@
-"""MAML-PPO meta-RL trainer over MJX Meta-World envs (see `mjx_maml.maml` for the algorithm and
-`python -m mjx_maml.train --help` for the command)."""
+"""Meta-RL trainers over MJX Meta-World envs: the learner seam (`mjx_maml.learner`), the algorithms
+(`mjx_maml.agents`, MAML-PPO in `mjx_maml.agents.maml`), and the `train` / `evaluate` commands
+(`python -m mjx_maml.train --help`)."""
 
-from mjx_maml.maml import MAMLConfig, MetaLearner, TrainState, make_meta_learner
+from mjx_maml.agents.maml import MAMLConfig, MAMLLearner, TrainState
+from mjx_maml.learner import Adapter, MetaLearner, get_algorithm, register_algorithm
 
-__all__ = ["MAMLConfig", "MetaLearner", "TrainState", "make_meta_learner"]
+__all__ = ["Adapter", "MAMLConfig", "MAMLLearner", "MetaLearner", "TrainState", "get_algorithm", "register_algorithm"]

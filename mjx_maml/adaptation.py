@@ -7,7 +7,7 @@ baselines cheap), (2) rolls out E FRESH stochastic episodes per task with them, 
 on that data and (4) applies one update; after the last update it evaluates once more if U is requested. Each update therefore sees only
 data of the params it improves (unlike the trainer's `adapt_steps > 1`, which reuses the
 pre-adaptation data). The update rule is a parameter: MAML-PPO's inner SGD step
-(`mjx_maml.maml.make_inner_sgd`) or a from-scratch PPO step with an optimiser (`mjx_maml.baseline`).
+or a from-scratch PPO step with Adam, both `mjx_maml.updates.make_update`.
 
 One deterministic episode per task and step suffices: the resets of Meta-World's envs (and of the test
 point mass) are deterministic given the task, so further mean-action episodes would repeat it.
@@ -21,10 +21,11 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
-from mjx_maml.rollout import Trajectory, VectorEnv, rollout
+from envs import layout
+from envs.core import BatchEnv
+from mjx_maml.rollout import Trajectory, rollout
+from mjx_maml.updates import Update
 
-# (params_i, opt_state_i, traj_i (E, T, ...), adv_i (E, T)) -> (params_i, opt_state_i), one task.
-Update = Callable[[Any, Any, Trajectory, jax.Array], tuple[Any, Any]]
 # (obs (E, T, O), reward (E, T)) -> adv (E, T), one task.
 AdvantageFn = Callable[[jax.Array, jax.Array], jax.Array]
 
@@ -64,8 +65,8 @@ def deterministic_summary(traj: Trajectory) -> tuple[jax.Array, jax.Array, jax.A
 
 
 def update_curve(
-    env: VectorEnv,
-    eval_env: VectorEnv,
+    env: BatchEnv,
+    eval_env: BatchEnv,
     apply_fn: Callable,
     update: Update,
     advantage_fn: AdvantageFn,
@@ -104,7 +105,7 @@ def update_curve(
         raise ValueError(f"eval_steps {eval_steps} must lie in [0, {n_updates}] (the number of updates)")
     n_tasks = jax.tree.leaves(params)[0].shape[0]
     episodes = env.batch_size // n_tasks
-    env_tasks = jax.tree.map(lambda x: jnp.repeat(x, episodes, axis=0), tasks)
+    env_tasks = layout.repeat_episodes(tasks, episodes)
     eval_keys = jax.random.split(jax.random.PRNGKey(0), n_tasks)  # unused by mean actions; reset key only
 
     def evaluate(p):

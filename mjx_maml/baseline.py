@@ -1,12 +1,12 @@
 """PPO from scratch on the meta-test task variants: the paper's "PPO 5 / 500 steps" baseline.
 
-Every variant gets its own randomly initialised GaussianMLP (the run's hidden sizes and initial
-log-std) and is trained alone for U updates, all variants batched in one jitted `lax.scan` over
-updates (`mjx_maml.adaptation.update_curve`). One update = E fresh stochastic episodes with the
-current params, per-variant linear-baseline GAE (the run's gamma, lambda, baseline), then
-`ppo_epochs` full-batch steps of the optimiser on minus PPO's clipped surrogate
-(`losses.outer_objective`, the run's clip) of that data. The deterministic evaluation after each
-update is the same as MAML-PPO's.
+Every variant gets its own randomly initialised policy (the run's network, `policy.make_policy`) and
+is trained alone for U updates, all variants batched in one jitted `lax.scan` over updates
+(`mjx_maml.adaptation.update_curve`). One update = E fresh stochastic episodes with the current
+params, per-variant advantages (the run's), then `ppo_epochs` full-batch steps of the optimiser on
+minus PPO's clipped surrogate (`losses.outer_objective`, the run's clip) of that data
+(`mjx_maml.updates.make_update`). The deterministic evaluation after each update is the same as
+MAML-PPO's.
 
 Optimiser: Adam (default, lr 3e-4) because that is how PPO is run from scratch (Schulman et al. 2017,
 garage's and the paper's PPO baselines); with a random init, plain SGD at the inner lr of MAML makes a
@@ -20,12 +20,11 @@ import dataclasses
 from typing import Any, Literal
 
 import jax
-import jax.numpy as jnp
 import optax
 
 from mjx_maml import losses
-from mjx_maml.policy import GaussianMLP, action_log_prob
-from mjx_maml.rollout import Trajectory
+from mjx_maml.policy import Policy
+from mjx_maml.updates import Update, make_update
 
 Optimizer = Literal["adam", "sgd"]
 OPTIMIZERS: tuple[str, ...] = ("adam", "sgd")
@@ -37,7 +36,7 @@ class PPOConfig:
 
     Attributes:
       steps: update counts to report (the table's "PPO <s> steps" rows); max(steps) updates are run.
-      optimizer: "adam" or "sgd" (see the module docstring).
+      optimizer: "adam" (Adam, as PPO is run from scratch) or "sgd" (MAML's inner SGD step).
       lr: the optimiser's step size.
       variants: variants per family trained (the first ones of the evaluated set; 0: all of them).
         PPO's 500 sequential updates cost ~100x MAML's adaptation, so on a CPU fewer variants keep
@@ -68,28 +67,11 @@ def make_optimizer(config: PPOConfig) -> optax.GradientTransformation:
     return optax.adam(config.lr) if config.optimizer == "adam" else optax.sgd(config.lr)
 
 
-def make_ppo_update(policy: GaussianMLP, optimizer: optax.GradientTransformation, ppo_epochs: int, clip: float):
-    """One PPO update of one task: `(params, opt_state, traj (E, T), adv (E, T)) -> (params, opt_state)`.
-
-    `ppo_epochs` full-batch optimiser steps on minus `losses.outer_objective` (ratio against the
-    sampling log-probs `traj.logp`, clip `clip`).
-    """
-
-    def loss(params, traj: Trajectory, adv):
-        return -losses.outer_objective(action_log_prob(policy, params, traj.obs, traj.action), traj.logp, adv, clip)
-
-    def update(params, opt_state, traj: Trajectory, adv):
-        def epoch(carry, _):
-            p, o = carry
-            updates, o = optimizer.update(jax.grad(loss)(p, traj, adv), o, p)
-            return (optax.apply_updates(p, updates), o), None
-
-        return jax.lax.scan(epoch, (params, opt_state), None, length=ppo_epochs)[0]
-
-    return update
+def make_ppo_update(policy: Policy, optimizer: optax.GradientTransformation, ppo_epochs: int, clip: float) -> Update:
+    """One PPO update of one task: `ppo_epochs` optimiser steps on minus `losses.outer_objective`."""
+    return make_update(policy, optimizer, lambda new, old, adv: losses.outer_objective(new, old, adv, clip), ppo_epochs)
 
 
-def init_params(policy: GaussianMLP, rng: jax.Array, n_tasks: int, observation_size: int) -> Any:
+def init_params(policy: Policy, rng: jax.Array, n_tasks: int) -> Any:
     """(n_tasks,)-batched fresh policy params, one independent random init per task."""
-    obs = jnp.zeros((observation_size,), jnp.float32)
-    return jax.vmap(lambda key: policy.init(key, obs))(jax.random.split(rng, n_tasks))
+    return jax.vmap(policy.init)(jax.random.split(rng, n_tasks))

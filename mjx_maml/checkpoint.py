@@ -1,4 +1,7 @@
-"""Orbax checkpoints of a TrainState, one directory per iteration under `<out>/checkpoints`.
+"""Orbax checkpoints of a learner's state, one directory per iteration under `<out>/checkpoints`.
+
+A state is any pytree with an `iteration` () int32 leaf (`mjx_maml.learner`); it is saved as step
+`iteration` and restored into the learner's `state_template()`.
 
 Orbax writes each step into `<step>.orbax-checkpoint-tmp*` and renames it to `<step>` once complete
 (`AtomicRenameTemporaryPath`), so a process killed mid-save leaves no half-written step behind:
@@ -8,15 +11,14 @@ Orbax writes each step into `<step>.orbax-checkpoint-tmp*` and renames it to `<s
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import jax
 import orbax.checkpoint as ocp
 
-from mjx_maml.maml import TrainState
-
 
 class Checkpointer:
-    """Synchronous save / restore of TrainStates, keeping the `max_to_keep` newest."""
+    """Synchronous save / restore of learner states, keeping the `max_to_keep` newest."""
 
     def __init__(self, directory: Path, max_to_keep: int = 2):
         self.directory = Path(directory).absolute()
@@ -25,7 +27,7 @@ class Checkpointer:
             options=ocp.CheckpointManagerOptions(max_to_keep=max_to_keep, create=True, enable_async_checkpointing=False),
         )
 
-    def save(self, train_state: TrainState) -> None:
+    def save(self, train_state: Any) -> None:
         """Writes `train_state` as step `train_state.iteration` and waits until it is final."""
         self._manager.save(int(train_state.iteration), args=ocp.args.StandardSave(train_state))
         self._manager.wait_until_finished()
@@ -33,7 +35,7 @@ class Checkpointer:
     def latest_step(self) -> int | None:
         return self._manager.latest_step()
 
-    def restore_latest(self, template: TrainState, context: str = "--resume") -> TrainState:
+    def restore_latest(self, template: Any, context: str = "--resume") -> Any:
         """The newest finalised checkpoint, restored into `template`'s tree structure and dtypes.
 
         `context` prefixes the error messages (the operation that needed the checkpoint).

@@ -11,8 +11,8 @@ from typing import Literal
 import jax
 import jax.numpy as jnp
 
-Estimator = Literal["lvc", "naive", "dice", "first_order"]
-ESTIMATORS: tuple[str, ...] = ("lvc", "naive", "dice", "first_order")
+Estimator = Literal["lvc", "naive", "dice"]
+ESTIMATORS: tuple[str, ...] = ("lvc", "naive", "dice")
 
 
 def clipped_surrogate(ratio: jax.Array, adv: jax.Array, clip: float) -> jax.Array:
@@ -38,13 +38,13 @@ def inner_objective(
 ) -> jax.Array:
     """The adaptation objective of one task.
 
-    - lvc / first_order: ProMP's low-variance curvature ratio exp(logp_new - sg(logp_old)), clipped.
+    - lvc: ProMP's low-variance curvature ratio exp(logp_new - sg(logp_old)), clipped.
     - naive: the likelihood-ratio surrogate through the linearised ratio 1 + logp_new - sg(logp_old),
       clipped (its first gradient is the policy gradient, its Hessian lacks the score outer product).
     - dice: `dice_objective`, unclipped.
     """
     log_ratio = logp_new - jax.lax.stop_gradient(logp_old)
-    if estimator in ("lvc", "first_order"):
+    if estimator == "lvc":
         return clipped_surrogate(jnp.exp(log_ratio), adv, clip)
     if estimator == "naive":
         return clipped_surrogate(1.0 + log_ratio, adv, clip)

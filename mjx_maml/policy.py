@@ -8,11 +8,12 @@ the distribution keeps the Gaussian log-prob exact, as garage and ProMP do.
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from typing import Any, Protocol, Sequence
 
 import flax.linen as nn
 import jax
 import jax.numpy as jnp
+from flax import struct
 
 
 class GaussianMLP(nn.Module):
@@ -62,7 +63,39 @@ def sample_action(rng: jax.Array, mean: jax.Array, log_std: jax.Array) -> tuple[
     return action, gaussian_log_prob(mean, log_std, action)
 
 
-def action_log_prob(policy: GaussianMLP, params, obs: jax.Array, action: jax.Array) -> jax.Array:
-    """Log-density (nats) of `action` (..., A) under `policy` with `params` at `obs` (..., O)."""
-    mean, log_std = policy.apply(params, obs)
-    return gaussian_log_prob(mean, log_std, action)
+class PolicySettings(Protocol):
+    """The fields of an algorithm's config that `make_policy` reads."""
+
+    hidden_sizes: tuple[int, ...]
+    init_log_std: float
+
+
+@struct.dataclass
+class Policy:
+    """A GaussianMLP with its observation size: the one object every stage acts and learns through.
+
+    `apply(params, obs)` and `log_prob(params, obs, action)` work on any leading batch axes of `obs`;
+    `params` are the flax variables of `module`.
+    """
+
+    module: GaussianMLP = struct.field(pytree_node=False)
+    observation_size: int = struct.field(pytree_node=False)
+
+    def init(self, rng: jax.Array) -> Any:
+        """Fresh params (flax's default initialisers; log-std at `module.init_log_std`)."""
+        return self.module.init(rng, jnp.zeros((self.observation_size,), jnp.float32))
+
+    def apply(self, params: Any, obs: jax.Array) -> tuple[jax.Array, jax.Array]:
+        """obs (..., O) -> (mean (..., A), log_std (A,))."""
+        return self.module.apply(params, obs)
+
+    def log_prob(self, params: Any, obs: jax.Array, action: jax.Array) -> jax.Array:
+        """Log-density (nats) of `action` (..., A) at `obs` (..., O)."""
+        mean, log_std = self.apply(params, obs)
+        return gaussian_log_prob(mean, log_std, action)
+
+
+def make_policy(config: PolicySettings, observation_size: int, action_size: int) -> Policy:
+    """The policy of an algorithm config (its `hidden_sizes` and `init_log_std`) for an env's sizes."""
+    module = GaussianMLP(action_size, tuple(config.hidden_sizes), config.init_log_std)
+    return Policy(module, observation_size)

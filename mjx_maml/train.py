@@ -1,4 +1,4 @@
-"""`python -m mjx_maml.train`: meta-train MAML-PPO on a Meta-World task set.
+"""`python -m mjx_maml.train`: meta-train a meta-RL algorithm (MAML-PPO) on a Meta-World task set.
 
 Writes, under --out-dir: `config.json`, `metrics.jsonl` (one JSON line per meta-iteration),
 TensorBoard events in `tb/`, and orbax checkpoints in `checkpoints/` every --checkpoint-every
@@ -25,12 +25,15 @@ from tensorboardX import SummaryWriter
 from tqdm import tqdm
 
 from mjx_maml import suites
+from mjx_maml.agents.maml import MAMLConfig
 from mjx_maml.checkpoint import Checkpointer
-from mjx_maml.maml import MAMLConfig, device_mesh, make_meta_learner
+from mjx_maml.extensions import import_modules
+from mjx_maml.learner import get_algorithm
+from mjx_maml.sharding import device_mesh
 
 # Settings that do not change the numbers of a run; every other field must match on --resume.
 # The device layout does not change the numbers either: the meta-batch splits the same way over any
-# device count (see mjx_maml.maml).
+# device count (see mjx_maml.agents.maml).
 RESUMABLE_FIELDS = (
     "iterations", "checkpoint_every", "out_dir", "resume",
     "devices", "cpu_devices", "coordinator_address", "num_processes", "process_id",
@@ -43,6 +46,10 @@ class TrainConfig:
 
     Attributes:
       task_set: benchmark name ("ML1:reach-v3", "ML1:push-v3", "ML10", ...).
+      algorithm: the registered algorithm to train (`mjx_maml.learner`); its settings are the field
+        of the same name ("maml": --meta-batch-size, --inner-lr, ...).
+      imports: modules to import first, comma separated, which register extra task families, task
+        sets or algorithms (e.g. examples.battery_removal); recorded in config.json.
       seed: seeds the policy init, task sampling, rollouts and the task set's variants.
       iterations: total meta-iterations (a resumed run continues up to this count).
       checkpoint_every: save a checkpoint every this many iterations (and after the last).
@@ -57,10 +64,12 @@ class TrainConfig:
         empty for a single process.
       num_processes: number of processes in a multi-host run.
       process_id: this process's index in a multi-host run (process 0 writes metrics and TensorBoard).
-      maml: algorithm hyper-parameters.
+      maml: MAML-PPO's hyper-parameters.
     """
 
     task_set: str = "ML1:reach-v3"
+    algorithm: str = "maml"
+    imports: tuple[str, ...] = ()
     seed: int = 0
     iterations: int = 80
     checkpoint_every: int = 10
@@ -86,6 +95,13 @@ class TrainConfig:
             raise ValueError(f"process_id must be in [0, num_processes={self.num_processes}); got {self.process_id}")
         if self.num_processes > 1 and not self.coordinator_address:
             raise ValueError("a multi-process run (num_processes > 1) needs --coordinator-address host:port")
+        if not dataclasses.is_dataclass(getattr(self, self.algorithm, None)):
+            raise ValueError(f"algorithm {self.algorithm!r} has no settings in TrainConfig; allowed: maml")
+
+    @property
+    def algorithm_config(self) -> Any:
+        """The settings of the chosen algorithm (e.g. `maml`)."""
+        return getattr(self, self.algorithm)
 
 
 def config_json(config: TrainConfig) -> dict[str, Any]:
@@ -138,25 +154,28 @@ def train(config: TrainConfig) -> Path:
     elif metrics_path.exists() or (out / "checkpoints").exists():
         raise ValueError(f"{out} already holds a run; pass --resume to continue it or choose another --out-dir")
 
+    import_modules(config.imports)
+    algorithm = get_algorithm(config.algorithm)
     if config.num_processes > 1:
         jax.distributed.initialize(config.coordinator_address, config.num_processes, config.process_id)
     mesh = device_mesh(config.devices or None)
     n_devices = mesh.devices.size
-    if config.maml.meta_batch_size % n_devices:
+    settings = config.algorithm_config
+    if settings.meta_batch_size % n_devices:
         raise ValueError(
-            f"meta_batch_size {config.maml.meta_batch_size} does not divide over {n_devices} devices; "
+            f"meta_batch_size {settings.meta_batch_size} does not divide over {n_devices} devices; "
             f"use a multiple of {n_devices} or set --devices"
         )
     suite = suites.resolve(config.task_set, config.seed)
     families = tuple(suite.task_set.train_families)
-    env = suite.make_env(families, config.maml.meta_batch_size // n_devices * config.maml.episodes_per_task)
-    learner = make_meta_learner(config.maml, env, suite.task_set, mesh)
+    env = suite.make_env(families, settings.envs_per_family(n_devices))
+    learner = algorithm.make_learner(settings, env, suite.task_set, mesh)
     train_state = learner.init(jax.random.PRNGKey(config.seed))
 
     out.mkdir(parents=True, exist_ok=True)
     checkpointer = Checkpointer(out / "checkpoints")
     if config.resume:
-        train_state = checkpointer.restore_latest(train_state)
+        train_state = checkpointer.restore_latest(learner.state_template())
         truncate_metrics(metrics_path, int(train_state.iteration))
     else:
         config_path.write_text(json.dumps(config_json(config), indent=2))
@@ -166,7 +185,7 @@ def train(config: TrainConfig) -> Path:
     meta_iteration = learner.meta_iteration.lower(train_state, train_state.rng).compile()
     compile_s = time.perf_counter() - t0
     writer = SummaryWriter(str(out / "tb"), purge_step=start)
-    bar = tqdm(total=config.iterations, initial=start, desc=f"MAML {config.task_set}", dynamic_ncols=True)
+    bar = tqdm(total=config.iterations, initial=start, desc=f"{config.algorithm} {config.task_set}", dynamic_ncols=True)
     bar.write(
         f"compiled the meta-iteration in {compile_s:.1f} s; {learner.env_steps_per_iteration} env steps "
         f"per iteration over {n_devices} device(s)"
@@ -224,7 +243,7 @@ def use_cpu_devices(count: int) -> None:
 def main(argv: list[str] | None = None) -> None:
     try:
         config = tyro.cli(TrainConfig, args=argv, prog="python -m mjx_maml.train", config=(tyro.conf.OmitArgPrefixes,))
-        use_cpu_devices(config.cpu_devices or default_cpu_devices(config.maml.meta_batch_size))
+        use_cpu_devices(config.cpu_devices or default_cpu_devices(config.algorithm_config.meta_batch_size))
         train(config)
     except ValueError as err:
         print(f"mjx_maml.train: error: {err}", file=sys.stderr)

@@ -31,7 +31,8 @@ def main() -> None:
     if args.num_processes > 1:
         jax.distributed.initialize(args.coordinator, args.num_processes, args.process_id)
 
-    from mjx_maml.maml import MAMLConfig, device_mesh, make_meta_learner
+    from mjx_maml.agents.maml import MAMLConfig, MAMLLearner
+    from mjx_maml.sharding import device_mesh
     from tests import pointmass
 
     config = MAMLConfig(meta_batch_size=4, episodes_per_task=2, horizon=12, hidden_sizes=(16,))
@@ -47,7 +48,7 @@ def main() -> None:
             return super().reset(rng, tasks)
 
     env = RecordingEnv(families, config.meta_batch_size // n_devices * config.episodes_per_task)
-    learner = make_meta_learner(config, env, suite.task_set, mesh)
+    learner = MAMLLearner(config, env, suite.task_set, mesh)
     state = learner.init(jax.random.PRNGKey(0))
     state, metrics = learner.meta_iteration(state, jax.random.PRNGKey(1))
     params = jax.tree.leaves(state.params)

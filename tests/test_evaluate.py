@@ -12,7 +12,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjx_maml import adaptation, evaluate, report, stats, suites, train
+from mjx_maml import adaptation, evaluate, protocols, report, runs, stats, suites, train
 from mjx_maml.policy import GaussianMLP
 from mjx_maml.rollout import rollout
 from tests import pointmass
@@ -130,13 +130,13 @@ def test_metaworld_protocol(run_dir, tmp_path):
 
 
 def test_metaworld_indices_deal_goals_like_metaworld():
-    protocol = evaluate.MetaWorldProtocol(num_evals=4, meta_batch_size=4, total_tasks_per_cls=8)
-    index = evaluate.metaworld_indices(np.random.default_rng(0), 2, protocol, 50).reshape(2, 4, 2)
+    protocol = protocols.MetaWorldProtocol(num_evals=4, meta_batch_size=4, total_tasks_per_cls=8)
+    index = protocols.metaworld_indices(np.random.default_rng(0), 2, protocol, 50).reshape(2, 4, 2)
     for f in range(2):
         for j in range(2):  # sub-env j cycles through goals j::2 of the first 8, each once per pass
             assert sorted(index[f, :, j]) == list(range(j, 8, 2))
     with pytest.raises(ValueError, match="meta_batch_size 3 must divide over the 2 test families"):
-        evaluate.metaworld_indices(np.random.default_rng(0), 2, evaluate.MetaWorldProtocol(meta_batch_size=3), 50)
+        protocols.metaworld_indices(np.random.default_rng(0), 2, protocols.MetaWorldProtocol(meta_batch_size=3), 50)
 
 
 def test_wilson_interval_known_values():
@@ -229,9 +229,10 @@ def test_evaluating_only_some_steps_gives_those_rows_of_the_full_curve():
 
 
 def test_maml_adaptation_uses_the_rollouts_and_step_zero_ignores_the_key(run_dir):
-    run, suite = evaluate.load_run(run_dir)
+    run = runs.load_run(run_dir)
     config = evaluate.EvalConfig(run_dir=run_dir, variants=2, adapt_steps=2, episodes=2, horizon=8)
-    plan = evaluate.make_plan(config, run, suite.task_set)
+    plan = evaluate.make_plan(config, run)
+    suite = run.suite
     families = suite.task_set.test_families
     env, eval_env = suite.make_env(families, 4), suite.make_env(families, 2)
     a = evaluate.maml_curve(run, env, eval_env, plan, jax.random.PRNGKey(0))

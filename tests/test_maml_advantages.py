@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from mjx_maml import advantages
-from mjx_maml.maml import MAMLConfig, make_meta_learner
+from mjx_maml.agents.maml import MAMLConfig, MAMLLearner
 from tests import pointmass
 
 
@@ -57,7 +57,7 @@ def test_maml_improves_post_adaptation_on_the_point_mass():
     config = MAMLConfig(meta_batch_size=10, episodes_per_task=10, horizon=50, hidden_sizes=(32, 32), outer_lr=0.003)
     suite = pointmass.SUITES["test:pointmass"](0)
     env = suite.make_env(suite.task_set.train_families, 100)
-    learner = make_meta_learner(config, env, suite.task_set)
+    learner = MAMLLearner(config, env, suite.task_set)
     state = learner.init(jax.random.PRNGKey(0))
     post_success = []
     for _ in range(120):

@@ -8,7 +8,7 @@ import jax
 import numpy as np
 import pytest
 
-from mjx_maml.maml import MAMLConfig, make_meta_learner
+from mjx_maml.agents.maml import MAMLConfig, MAMLLearner
 from tests import pointmass
 
 CONFIG = MAMLConfig(meta_batch_size=2, episodes_per_task=3, horizon=8, hidden_sizes=(8,))
@@ -29,7 +29,7 @@ def build(task_set_name="test:pointmass", config=CONFIG):
     suite = pointmass.SUITES[task_set_name](0)
     families = suite.task_set.train_families
     env = CountingEnv(families, config.meta_batch_size * config.episodes_per_task)
-    return env, make_meta_learner(config, env, suite.task_set)
+    return env, MAMLLearner(config, env, suite.task_set)
 
 
 def primitive_names(jaxpr) -> set[str]:
@@ -89,8 +89,8 @@ def test_env_batch_must_match_config():
     suite = pointmass.SUITES["test:pointmass"](0)
     wrong = pointmass.PointMassVectorEnv(suite.task_set.train_families, CONFIG.meta_batch_size)
     with pytest.raises(ValueError, match="batch_size"):
-        make_meta_learner(CONFIG, wrong, suite.task_set)
+        MAMLLearner(CONFIG, wrong, suite.task_set)
     long = dataclasses.replace(CONFIG, horizon=501)
     env = pointmass.PointMassVectorEnv(suite.task_set.train_families, 6)
     with pytest.raises(ValueError, match="horizon 501"):
-        make_meta_learner(long, env, suite.task_set)
+        MAMLLearner(long, env, suite.task_set)

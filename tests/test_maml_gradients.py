@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from mjx_maml import advantages, losses
-from mjx_maml.maml import MAMLConfig, make_meta_learner
+from mjx_maml.agents.maml import MAMLConfig, MAMLLearner
 from mjx_maml.policy import gaussian_log_prob
 from mjx_maml.rollout import rollout
 from tests import pointmass
@@ -24,10 +24,11 @@ CONFIG = MAMLConfig(
 )
 
 
-def learner_for(estimator: str):
+def learner_for(estimator: str, first_order: bool = False):
     suite = pointmass.SUITES["test:pointmass"](0)
     env = suite.make_env(suite.task_set.train_families, 4)
-    return suite, env, make_meta_learner(dataclasses.replace(CONFIG, estimator=estimator), env, suite.task_set)
+    config = dataclasses.replace(CONFIG, estimator=estimator, first_order=first_order)
+    return suite, env, MAMLLearner(config, env, suite.task_set)
 
 
 def cast(dtype):
@@ -58,14 +59,14 @@ def frozen_data():
     return theta, collect(theta)
 
 
-def fixed_problem(estimator: str):
+def fixed_problem(estimator: str, first_order: bool = False):
     """A tiny float64 MAML problem with frozen pre- and post-adaptation data.
 
     The data (and their sampling log-probs) are held fixed, so meta_loss(theta) is a deterministic
     smooth function whose derivative at theta0 is what the trainer's jax.grad must return.
     """
     theta, data = frozen_data()
-    learner = learner_for(estimator)[2]
+    learner = learner_for(estimator, first_order)[2]
     return theta, jax.jit(lambda t: learner.meta_loss(t, *data))
 
 
@@ -99,7 +100,7 @@ def test_first_order_gradient_differs_from_second_order():
     the (numerically identical) lvc meta-loss, while lvc's matches them."""
     with jax.enable_x64(True):
         theta, lvc_loss = fixed_problem("lvc")
-        _, fo_loss = fixed_problem("first_order")
+        _, fo_loss = fixed_problem("lvc", first_order=True)
         assert float(lvc_loss(theta)) == pytest.approx(float(fo_loss(theta)), rel=1e-12)
         fo_grad, so_grad = jax.grad(fo_loss)(theta), jax.grad(lvc_loss)(theta)
         rel_errors = []

@@ -14,7 +14,7 @@ import pytest
 
 from mjx_maml import suites
 from mjx_maml.checkpoint import Checkpointer
-from mjx_maml.maml import MAMLConfig, TrainState
+from mjx_maml.agents.maml import MAMLConfig, TrainState
 from mjx_maml.train import TrainConfig, train
 
 TINY = MAMLConfig(meta_batch_size=2, episodes_per_task=2, horizon=5, hidden_sizes=(4,))
@@ -37,7 +37,7 @@ TINY = MAMLConfig(meta_batch_size=2, episodes_per_task=2, horizon=5, hidden_size
         ("gamma", 1.5, r"gamma must be in \[0, 1\]"),
         ("gae_lambda", -0.5, r"gae_lambda must be in \[0, 1\]"),
         ("baseline", "critic", "unknown baseline 'critic'; allowed: linear, value"),
-        ("estimator", "maml++", "unknown estimator 'maml\\+\\+'; allowed: lvc, naive, dice, first_order"),
+        ("estimator", "maml++", "unknown estimator 'maml\\+\\+'; allowed: lvc, naive, dice"),
     ],
 )
 def test_maml_config_rejects(field, value, message):

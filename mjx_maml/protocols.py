@@ -1,0 +1,187 @@
+"""Meta-test protocols: which test tasks an evaluation adapts on, and how its results are summarised.
+
+A protocol object has a `name`, `updates` (K, the adaptation updates it needs), `intervals` (how its
+95 % intervals are computed), `plan(task_set, seed, episodes, horizon, run_config) -> Plan` (episodes
+and horizon 0: the protocol's defaults, which may be the run's own) and
+`summarise(curve, step, families) -> {"success" | "return": {family | "all": Estimate}}`.
+
+- `VariantsProtocol` ("variants"): N test variants per family (`TaskSet.sample(rng, "test", N)`),
+  K updates. Success of a variant = success at any step of its deterministic episode; rates get
+  Wilson intervals over the N variants, returns Student-t intervals over them.
+- `MetaWorldProtocol` ("metaworld"): Meta-World's `metalearning_evaluation` (metaworld/evaluation.py,
+  v3.1): the test classes' first `total_tasks_per_cls` (40) goals are dealt over `meta_batch_size`
+  (20) sub-envs (`tasks[j::S]`, S = 20 / families, each sub-env cycling through its reshuffled share,
+  as its pseudo-random task wrapper does); for each of `num_evals` (10) rounds every sub-env adapts
+  from theta with `adaptation_steps` (1) updates of `adaptation_episodes` (10) full 500-step episodes,
+  then `evaluation()` counts the first `evaluation_episodes` (3) deterministic episodes of each family
+  to end under terminate-on-success (`stats.metaworld_counted_episodes`); returns are up to the
+  success step. A family's result is the mean over rounds (Student-t interval over the rounds), the
+  "all" row Meta-World's mean over families, per round.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, ClassVar
+
+import jax
+import numpy as np
+
+from envs import layout
+from mjx_maml import stats
+from mjx_maml.adaptation import Curve
+
+Summary = dict[str, dict[str, stats.Estimate]]
+
+
+@dataclasses.dataclass(frozen=True)
+class Plan:
+    """What a protocol runs: N variants per family (tasks family-major), K updates of E x H steps."""
+
+    tasks: Any
+    per_family: int
+    updates: int
+    episodes: int
+    horizon: int
+
+    def first_variants(self, n_families: int, n: int) -> Plan:
+        """The plan restricted to the first `n` variants of every family (tasks stay family-major).
+
+        Raises:
+          ValueError: if `n` exceeds the plan's variants per family.
+        """
+        if n > self.per_family:
+            raise ValueError(f"ppo.variants {n} exceeds the {self.per_family} variants per family being evaluated")
+        index = np.tile(np.arange(n), (n_families, 1))
+        return dataclasses.replace(self, tasks=layout.pick_variants(self.tasks, n_families, index), per_family=n)
+
+
+@dataclasses.dataclass(frozen=True)
+class VariantsProtocol:
+    """N unseen test variants per family, K fresh-data adaptation updates."""
+
+    variants: int = 30
+    adapt_steps: int = 5
+
+    name: ClassVar[str] = "variants"
+    summary: ClassVar[str] = "N unseen test variants per family, K fresh-data updates, Wilson / Student-t intervals over variants"
+    intervals: ClassVar[dict[str, str]] = {"success": "Wilson score over variants", "return": "Student t over variants"}
+
+    def __post_init__(self):
+        if not isinstance(self.variants, int) or self.variants <= 0:
+            raise ValueError(f"variants (N) must be a positive integer; got {self.variants!r}")
+        if not isinstance(self.adapt_steps, int) or self.adapt_steps < 0:
+            raise ValueError(f"adapt_steps (K) must be an integer >= 0; got {self.adapt_steps!r}")
+
+    @property
+    def updates(self) -> int:
+        return self.adapt_steps
+
+    def plan(self, task_set: Any, seed: int, episodes: int, horizon: int, run_config: Any) -> Plan:
+        """`variants` test tasks per family; episodes and horizon default (0) to the run's."""
+        tasks = task_set.sample(jax.random.PRNGKey(seed), "test", self.variants)
+        return Plan(tasks, self.variants, self.adapt_steps, episodes or run_config.episodes_per_task,
+                    horizon or run_config.horizon)
+
+    def summarise(self, curve: Curve, step: int, families: tuple[str, ...]) -> Summary:
+        row = curve.eval_steps.index(step)
+        success = np.asarray(curve.eval_success[row]).reshape(len(families), -1)
+        ret = np.asarray(curve.eval_return[row]).reshape(len(families), -1)
+        out = {"success": {f: stats.rate_estimate(success[i]) for i, f in enumerate(families)},
+               "return": {f: stats.mean_estimate(ret[i]) for i, f in enumerate(families)}}
+        out["success"]["all"], out["return"]["all"] = stats.rate_estimate(success), stats.mean_estimate(ret)
+        return out
+
+
+@dataclasses.dataclass(frozen=True)
+class MetaWorldProtocol:
+    """Meta-World's meta-learning evaluation settings (defaults: its `metalearning_evaluation`).
+
+    Attributes:
+      num_evals: evaluation rounds, each on a fresh goal per sub-env.
+      meta_batch_size: sub-envs over all test families (Meta-World's test vector env).
+      total_tasks_per_cls: test goals per family dealt over its sub-envs.
+      adaptation_steps: inner updates per round (K).
+      adaptation_episodes: stochastic episodes per sub-env and update.
+      evaluation_episodes: deterministic episodes counted per family and round.
+      horizon: env steps per episode (Meta-World's max_path_length); --horizon overrides it.
+    """
+
+    num_evals: int = 10
+    meta_batch_size: int = 20
+    total_tasks_per_cls: int = 40
+    adaptation_steps: int = 1
+    adaptation_episodes: int = 10
+    evaluation_episodes: int = 3
+    horizon: int = 500
+
+    name: ClassVar[str] = "metaworld"
+    summary: ClassVar[str] = "Meta-World's metalearning_evaluation (10 rounds, 20 sub-envs, 1 update of 10 episodes)"
+    intervals: ClassVar[dict[str, str]] = {"success": "Student t over evaluation rounds", "return": "Student t over evaluation rounds"}
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if not isinstance(value, int) or value <= 0:
+                raise ValueError(f"metaworld.{f.name} must be a positive integer; got {value!r}")
+
+    @property
+    def updates(self) -> int:
+        return self.adaptation_steps
+
+    def plan(self, task_set: Any, seed: int, episodes: int, horizon: int, run_config: Any) -> Plan:
+        """Meta-World's dealing of test goals, `adaptation_episodes` per update (`episodes` is not
+        used); the horizon defaults (0) to the protocol's."""
+        del episodes, run_config
+        families = tuple(task_set.test_families)
+        pool = task_set.test_tasks
+        pool_size = jax.tree.leaves(pool)[0].shape[0] // len(families)
+        index = metaworld_indices(np.random.default_rng(seed), len(families), self, pool_size)
+        return Plan(layout.pick_variants(pool, len(families), index), index.shape[1], self.adaptation_steps,
+                    self.adaptation_episodes, horizon or self.horizon)
+
+    def summarise(self, curve: Curve, step: int, families: tuple[str, ...]) -> Summary:
+        row = curve.eval_steps.index(step)
+        n_families, rounds = len(families), self.num_evals
+        shape = (n_families, rounds, -1)
+        success = np.asarray(curve.eval_success[row]).reshape(shape)
+        length = np.asarray(curve.eval_length[row]).reshape(shape)
+        ret = np.asarray(curve.eval_return_to_success[row]).reshape(shape)
+        round_success, round_return = np.empty((n_families, rounds)), np.empty((n_families, rounds))
+        for i in range(n_families):
+            for r in range(rounds):
+                sub_env, _ = stats.metaworld_counted_episodes(length[i, r], self.evaluation_episodes)
+                round_success[i, r], round_return[i, r] = success[i, r, sub_env].mean(), ret[i, r, sub_env].mean()
+        out = {"success": {f: stats.mean_estimate(round_success[i]) for i, f in enumerate(families)},
+               "return": {f: stats.mean_estimate(round_return[i]) for i, f in enumerate(families)}}
+        out["success"]["all"] = stats.mean_estimate(round_success.mean(0))
+        out["return"]["all"] = stats.mean_estimate(round_return.mean(0))
+        return out
+
+
+def metaworld_indices(rng: np.random.Generator, n_families: int, protocol: MetaWorldProtocol, pool_size: int) -> np.ndarray:
+    """(F, R * S) variant indices: round r, sub-env j at column r * S + j (Meta-World's task dealing).
+
+    Sub-env j of a family holds goals tasks[j::S] of its first `total_tasks_per_cls`; each round it takes
+    its next goal, reshuffling its share whenever a pass over it starts.
+    """
+    p = protocol
+    if p.meta_batch_size % n_families:
+        raise ValueError(f"metaworld.meta_batch_size {p.meta_batch_size} must divide over the {n_families} test families")
+    sub_envs = p.meta_batch_size // n_families
+    if p.total_tasks_per_cls > pool_size or p.total_tasks_per_cls % sub_envs:
+        raise ValueError(
+            f"metaworld.total_tasks_per_cls {p.total_tasks_per_cls} must be at most {pool_size} (the test goals "
+            f"per family) and a multiple of the {sub_envs} sub-envs per family"
+        )
+    share = p.total_tasks_per_cls // sub_envs
+    passes = -(-p.num_evals // share)
+    out = np.empty((n_families, p.num_evals, sub_envs), np.int64)
+    for f in range(n_families):
+        for j in range(sub_envs):
+            goals = np.arange(j, p.total_tasks_per_cls, sub_envs)
+            out[f, :, j] = np.concatenate([rng.permutation(goals) for _ in range(passes)])[: p.num_evals]
+    return out.reshape(n_families, -1)
+
+
+PROTOCOLS: dict[str, type] = {p.name: p for p in (VariantsProtocol, MetaWorldProtocol)}
