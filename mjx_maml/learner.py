@@ -20,6 +20,7 @@ training loop splits every iteration).
 
 from __future__ import annotations
 
+import importlib
 from typing import Any, Callable, NamedTuple, Protocol
 
 import jax
@@ -80,10 +81,16 @@ def register_algorithm(name: str, algorithm: Algorithm) -> None:
     _ALGORITHMS[name] = algorithm
 
 
+def _register_builtin() -> None:
+    from mjx_maml.agents import BUILTIN_MODULES
+
+    for module in BUILTIN_MODULES:
+        importlib.import_module(module)
+
+
 def get_algorithm(name: str) -> Algorithm:
     """The registered algorithm `name`; a ValueError lists the registered ones."""
-    import mjx_maml.agents  # noqa: F401  (registers the built-in algorithms)
-
+    _register_builtin()
     if name not in _ALGORITHMS:
         raise ValueError(f"unknown algorithm {name!r}; registered: {', '.join(sorted(_ALGORITHMS))}")
     return _ALGORITHMS[name]
@@ -91,6 +98,5 @@ def get_algorithm(name: str) -> Algorithm:
 
 def algorithms() -> dict[str, Algorithm]:
     """Every registered algorithm by name."""
-    import mjx_maml.agents  # noqa: F401
-
+    _register_builtin()
     return dict(_ALGORITHMS)

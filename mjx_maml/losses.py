@@ -6,13 +6,10 @@ stored log-prob under the params that sampled them (a constant: it is wrapped in
 
 from __future__ import annotations
 
-from typing import Literal
-
 import jax
 import jax.numpy as jnp
 
-Estimator = Literal["lvc", "naive", "dice"]
-ESTIMATORS: tuple[str, ...] = ("lvc", "naive", "dice")
+from mjx_maml.agents.maml_config import ESTIMATORS, Estimator
 
 
 def clipped_surrogate(ratio: jax.Array, adv: jax.Array, clip: float) -> jax.Array:

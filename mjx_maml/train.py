@@ -25,7 +25,7 @@ from tensorboardX import SummaryWriter
 from tqdm import tqdm
 
 from mjx_maml import suites
-from mjx_maml.agents.maml import MAMLConfig
+from mjx_maml.agents.maml_config import MAMLConfig
 from mjx_maml.checkpoint import Checkpointer
 from mjx_maml.extensions import import_modules
 from mjx_maml.learner import get_algorithm

@@ -36,7 +36,7 @@ TINY = MAMLConfig(meta_batch_size=2, episodes_per_task=2, horizon=5, hidden_size
         ("clip", 0.0, "clip must be > 0"),
         ("gamma", 1.5, r"gamma must be in \[0, 1\]"),
         ("gae_lambda", -0.5, r"gae_lambda must be in \[0, 1\]"),
-        ("baseline", "critic", "unknown baseline 'critic'; allowed: linear, value"),
+        ("baseline", "critic", "unknown baseline 'critic'; allowed: linear, linear_std, time, value"),
         ("estimator", "maml++", "unknown estimator 'maml\\+\\+'; allowed: lvc, naive, dice"),
     ],
 )

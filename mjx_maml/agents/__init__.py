@@ -1,4 +1,5 @@
-"""The meta-RL algorithms, one module each; importing this package registers them
-(`mjx_maml.learner.get_algorithm`)."""
+"""The meta-RL algorithms, one module each (`maml`: MAML-PPO), with their settings in plain-Python
+`<algorithm>_config` modules. `mjx_maml.learner.get_algorithm` imports the built-in algorithm modules,
+which register themselves."""
 
-from mjx_maml.agents import maml  # noqa: F401
+BUILTIN_MODULES: tuple[str, ...] = ("mjx_maml.agents.maml",)

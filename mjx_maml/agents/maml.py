@@ -27,7 +27,6 @@ meta-iteration. The mesh may span several hosts (`jax.distributed`).
 
 from __future__ import annotations
 
-import dataclasses
 from typing import Any, Protocol
 
 import jax
@@ -39,6 +38,7 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from envs import layout
 from envs.core import BatchEnv
 from mjx_maml import advantages, losses
+from mjx_maml.agents.maml_config import MAMLConfig
 from mjx_maml.learner import Adapter, Algorithm, register_algorithm
 from mjx_maml.policy import make_policy
 from mjx_maml.rollout import Trajectory, episode_stats, rollout
@@ -52,71 +52,6 @@ class TaskSet(Protocol):
     train_families: tuple[str, ...]
 
     def sample(self, rng: jax.Array, split: str, tasks_per_family: int) -> Any: ...
-
-
-@dataclasses.dataclass(frozen=True)
-class MAMLConfig:
-    """Hyper-parameters of the algorithm (defaults: ProMP / the paper unless noted).
-
-    Attributes:
-      meta_batch_size: tasks sampled per family per meta-iteration.
-      episodes_per_task: episodes rolled out per task, before and again after adaptation.
-      horizon: env steps per episode (at most the env's episode_length, 500 in Meta-World).
-      hidden_sizes: widths of the policy's tanh hidden layers.
-      init_log_std: initial log of the policy's action std.
-      adapt_steps: inner PPO updates; each is `ppo_epochs` full-batch SGD steps.
-      ppo_epochs: SGD steps per inner PPO update.
-      inner_lr: inner SGD step size (plain params - lr * grad).
-      outer_lr: Adam step size of the meta-update.
-      outer_epochs: Adam steps per meta-iteration on the same data.
-      clip: PPO ratio clip (inner and outer).
-      estimator: inner-loss estimator, one of lvc, naive, dice (see `losses`).
-      first_order: drop the inner update's Jacobian from the meta-gradient (first-order MAML: the
-        outer gradient is taken at phi as if phi did not depend on theta).
-      gamma: discount.
-      gae_lambda: GAE lambda (1.0: Monte-Carlo returns minus the baseline, as garage's MAML).
-      baseline: per-task baseline, "linear" (garage/ProMP feature regression) or "value" (a small
-        MLP fitted per task and iteration, see `advantages.fit_value_net`).
-    """
-
-    meta_batch_size: int = 20
-    episodes_per_task: int = 10
-    horizon: int = 500
-    hidden_sizes: tuple[int, ...] = (100, 100)
-    init_log_std: float = 0.0
-    adapt_steps: int = 1
-    ppo_epochs: int = 3
-    inner_lr: float = 0.01
-    outer_lr: float = 0.01
-    outer_epochs: int = 1
-    clip: float = 0.1
-    estimator: losses.Estimator = "lvc"
-    first_order: bool = False
-    gamma: float = 0.99
-    gae_lambda: float = 1.0
-    baseline: advantages.Baseline = "linear"
-
-    def __post_init__(self):
-        for name in ("meta_batch_size", "episodes_per_task", "horizon", "adapt_steps", "ppo_epochs", "outer_epochs"):
-            value = getattr(self, name)
-            if not isinstance(value, int) or value <= 0:
-                raise ValueError(f"{name} must be a positive integer; got {value!r}")
-        if not self.hidden_sizes or any(not isinstance(w, int) or w <= 0 for w in self.hidden_sizes):
-            raise ValueError(f"hidden_sizes must be a non-empty tuple of positive integers; got {self.hidden_sizes!r}")
-        for name in ("inner_lr", "outer_lr", "clip"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"{name} must be > 0; got {getattr(self, name)!r}")
-        for name in ("gamma", "gae_lambda"):
-            if not 0.0 <= getattr(self, name) <= 1.0:
-                raise ValueError(f"{name} must be in [0, 1]; got {getattr(self, name)!r}")
-        if self.estimator not in losses.ESTIMATORS:
-            raise ValueError(f"unknown estimator {self.estimator!r}; allowed: {', '.join(losses.ESTIMATORS)}")
-        if self.baseline not in advantages.BASELINES:
-            raise ValueError(f"unknown baseline {self.baseline!r}; allowed: {', '.join(advantages.BASELINES)}")
-
-    def envs_per_family(self, n_devices: int) -> int:
-        """Envs of each family in one device's batch env: its tasks per family times their episodes."""
-        return self.meta_batch_size // n_devices * self.episodes_per_task
 
 
 @struct.dataclass

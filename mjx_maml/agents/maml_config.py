@@ -1,0 +1,158 @@
+"""MAML-PPO's settings: `MAMLConfig`, validated on construction, and its named presets.
+
+A plain-Python module (no JAX import), so command lines can parse and validate settings, and answer
+`--help`, before JAX starts.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Literal
+
+Estimator = Literal["lvc", "naive", "dice"]
+ESTIMATORS: tuple[str, ...] = ("lvc", "naive", "dice")
+Baseline = Literal["linear", "linear_std", "time", "value"]
+BASELINES: tuple[str, ...] = ("linear", "linear_std", "time", "value")
+InnerStep = Literal["sgd", "kl"]
+INNER_STEPS: tuple[str, ...] = ("sgd", "kl")
+OuterStep = Literal["ppo", "trpo"]
+OUTER_STEPS: tuple[str, ...] = ("ppo", "trpo")
+
+
+@dataclasses.dataclass(frozen=True)
+class MAMLConfig:
+    """Hyper-parameters of MAML-PPO.
+
+    Sampling:
+      meta_batch_size: tasks sampled per family per meta-iteration.
+      episodes_per_task: episodes rolled out per task for every inner step and again after adaptation.
+      horizon: env steps per episode (at most the env's episode_length, 500 in Meta-World).
+
+    Policy (`mjx_maml.policy`):
+      hidden_sizes: widths of the policy's tanh hidden layers.
+      init_log_std: initial log of the policy's action std.
+      output_init_scale: scale of the mean head's initial weights relative to flax's default
+        (LeCun normal); small values start the action mean near 0 (1.0: flax's default).
+      normalize_obs: standardise observations with running statistics of every iteration's
+        pre-adaptation data, frozen within a meta-iteration and saved in the checkpoint.
+
+    Inner step (adaptation, `mjx_maml.updates`):
+      adapt_steps: inner updates; each rolls out fresh episodes with the current adapted policy and
+        takes `ppo_epochs` full-batch steps on them.
+      ppo_epochs: gradient steps per inner update.
+      inner_lr: inner SGD step size (params - lr * grad); with `learn_inner_lr`, the initial value of
+        every per-parameter step size.
+      inner_step: "sgd" (fixed `inner_lr`) or "kl" (each step scaled so that KL(pi_before || pi_after)
+        on the task's samples equals `inner_kl_target`).
+      inner_kl_target: the KL (nats, mean over samples) of one "kl" inner step.
+      learn_inner_lr: meta-learn per-parameter inner step sizes (Meta-SGD; ProMP's trainable step
+        size), updated by the outer step with theta.
+      estimator: inner-loss estimator, one of lvc, naive, dice (see `losses`).
+      first_order: drop the inner update's Jacobian from the meta-gradient (first-order MAML: the
+        outer gradient is taken at phi as if phi did not depend on theta).
+      clip: PPO ratio clip of the inner and the "ppo" outer surrogate.
+
+    Outer step (meta-update):
+      outer_step: "ppo" (`outer_epochs` Adam steps at `outer_lr` on the clipped post-adaptation
+        surrogate, stopped early once the KL between the adapted policies before and after the
+        step exceeds `outer_kl_stop`) or "trpo" (one natural-gradient step within KL `outer_max_kl`:
+        conjugate gradient with Hessian-vector products through the inner update, then a
+        backtracking line search).
+      outer_lr: Adam step size of the "ppo" outer step.
+      outer_epochs: Adam steps per meta-iteration of the "ppo" outer step.
+      outer_kl_stop: "ppo": no further epochs once the mean KL exceeds this (0: never stop early).
+      outer_max_kl: "trpo": the step's KL bound (nats, mean over tasks and samples).
+      cg_iters: "trpo": conjugate-gradient iterations.
+      cg_damping: "trpo": damping added to the Fisher-vector products (F + damping I).
+      line_search_steps: "trpo": backtracking steps tried before the step is rejected.
+      line_search_ratio: "trpo": step shrink factor per backtracking step.
+
+    Advantages (`mjx_maml.advantages`):
+      gamma: discount.
+      gae_lambda: GAE lambda (1.0: Monte-Carlo returns minus the baseline, as garage's MAML).
+      baseline: per-task baseline: "linear" (garage/ProMP's feature regression, as published),
+        "linear_std" (the same features standardised per column, ridge scaled to the data),
+        "time" (time features only), "value" (a small MLP fitted per task and iteration).
+      baseline_holdout: fit the baseline of each episode on the task's other episodes (cross-fitting),
+        so the advantages of an episode do not include its own overfit.
+    """
+
+    meta_batch_size: int = 20
+    episodes_per_task: int = 10
+    horizon: int = 500
+    hidden_sizes: tuple[int, ...] = (100, 100)
+    init_log_std: float = 0.0
+    output_init_scale: float = 1.0
+    normalize_obs: bool = False
+    adapt_steps: int = 1
+    ppo_epochs: int = 3
+    inner_lr: float = 0.01
+    inner_step: InnerStep = "sgd"
+    inner_kl_target: float = 0.01
+    learn_inner_lr: bool = False
+    estimator: Estimator = "lvc"
+    first_order: bool = False
+    clip: float = 0.1
+    outer_step: OuterStep = "ppo"
+    outer_lr: float = 0.01
+    outer_epochs: int = 1
+    outer_kl_stop: float = 0.0
+    outer_max_kl: float = 0.01
+    cg_iters: int = 10
+    cg_damping: float = 1e-5
+    line_search_steps: int = 15
+    line_search_ratio: float = 0.8
+    gamma: float = 0.99
+    gae_lambda: float = 1.0
+    baseline: Baseline = "linear"
+    baseline_holdout: bool = False
+
+    def __post_init__(self):
+        for name in ("meta_batch_size", "episodes_per_task", "horizon", "adapt_steps", "ppo_epochs", "outer_epochs",
+                     "cg_iters", "line_search_steps"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or isinstance(value, bool) or value <= 0:
+                raise ValueError(f"{name} must be a positive integer; got {value!r}")
+        if not self.hidden_sizes or any(not isinstance(w, int) or w <= 0 for w in self.hidden_sizes):
+            raise ValueError(f"hidden_sizes must be a non-empty tuple of positive integers; got {self.hidden_sizes!r}")
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, float) and not math.isfinite(value):
+                raise ValueError(f"{f.name} must be a finite number; got {value!r}")
+        for name in ("inner_lr", "outer_lr", "clip", "output_init_scale", "inner_kl_target", "outer_max_kl"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be > 0; got {getattr(self, name)!r}")
+        for name in ("outer_kl_stop", "cg_damping"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"{name} must be >= 0; got {getattr(self, name)!r}")
+        if not 0.0 < self.line_search_ratio < 1.0:
+            raise ValueError(f"line_search_ratio must be in (0, 1); got {self.line_search_ratio!r}")
+        for name in ("gamma", "gae_lambda"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f"{name} must be in [0, 1]; got {getattr(self, name)!r}")
+        for name, allowed in (("estimator", ESTIMATORS), ("baseline", BASELINES), ("inner_step", INNER_STEPS),
+                              ("outer_step", OUTER_STEPS)):
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"unknown {name} {getattr(self, name)!r}; allowed: {', '.join(allowed)}")
+        if self.baseline_holdout and self.episodes_per_task < 2:
+            raise ValueError(f"baseline_holdout needs episodes_per_task >= 2 (fits on the other episodes); got {self.episodes_per_task}")
+        if self.inner_step == "kl" and self.learn_inner_lr:
+            raise ValueError("inner_step 'kl' sets the step size itself; it cannot be combined with learn_inner_lr")
+
+    def envs_per_family(self, n_devices: int) -> int:
+        """Envs of each family in one device's batch env: its tasks per family times their episodes."""
+        return self.meta_batch_size // n_devices * self.episodes_per_task
+
+    @property
+    def env_rollouts(self) -> int:
+        """Rollouts of the meta-batch per meta-iteration: one per inner step, one after adaptation."""
+        return self.adapt_steps + 1
+
+
+# The seed paper's Table I: PPO epochs 3, clip 0.1, inner lr 0.01, outer lr 0.01 (Adam, one step on
+# the post-adaptation data), one adaptation step in training (5 at test: `evaluate --adapt-steps 5`),
+# a 2 x 100 network; garage's linear baseline, no observation normalisation, flax's initialisers.
+PAPER = MAMLConfig(
+    hidden_sizes=(100, 100), adapt_steps=1, ppo_epochs=3, inner_lr=0.01, outer_lr=0.01, outer_epochs=1, clip=0.1,
+)
