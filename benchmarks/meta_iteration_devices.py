@@ -25,12 +25,13 @@ def main() -> None:
     import envs.benchmarks
     import jax
 
-    from mjx_maml.maml import MAMLConfig, device_mesh, make_meta_learner
+    from mjx_maml.agents.maml import MAMLConfig, MAMLLearner
+    from mjx_maml.sharding import device_mesh
 
     config = MAMLConfig(meta_batch_size=10, episodes_per_task=4, horizon=150)
     mesh = device_mesh(args.devices)
     env = envs.VectorEnv(("reach-v3",), config.meta_batch_size // args.devices * config.episodes_per_task)
-    learner = make_meta_learner(config, env, envs.benchmarks.ml1("reach-v3", 0), mesh)
+    learner = MAMLLearner(config, env, envs.benchmarks.ml1("reach-v3", 0), mesh)
     state = learner.init(jax.random.PRNGKey(0))
     start = time.perf_counter()
     meta_iteration = learner.meta_iteration.lower(state, state.rng).compile()

@@ -53,3 +53,8 @@ def inner_objective(
 def outer_objective(logp_new: jax.Array, logp_old: jax.Array, adv: jax.Array, clip: float) -> jax.Array:
     """PPO clipped surrogate of the post-adaptation samples, ratio exp(logp_new - sg(logp_old))."""
     return clipped_surrogate(jnp.exp(logp_new - jax.lax.stop_gradient(logp_old)), adv, clip)
+
+
+def surrogate(logp_new: jax.Array, logp_old: jax.Array, adv: jax.Array) -> jax.Array:
+    """The likelihood-ratio surrogate mean(exp(logp_new - sg(logp_old)) A), unclipped (TRPO's)."""
+    return jnp.mean(jnp.exp(logp_new - jax.lax.stop_gradient(logp_old)) * adv)

@@ -25,7 +25,7 @@ from tensorboardX import SummaryWriter
 from tqdm import tqdm
 
 from mjx_maml import suites
-from mjx_maml.agents.maml_config import MAMLConfig
+from mjx_maml.agents.maml_config import PRESETS, MAMLConfig
 from mjx_maml.checkpoint import Checkpointer
 from mjx_maml.extensions import import_modules
 from mjx_maml.learner import get_algorithm
@@ -104,6 +104,11 @@ class TrainConfig:
         return getattr(self, self.algorithm)
 
 
+TRAIN_HELP = "Meta-train a meta-RL algorithm on a task set. --preset NAME first picks the algorithm settings: " + "; ".join(
+    f"{k}: {v[0]}" for k, v in PRESETS.items()
+) + " (options given after it override single settings)."
+
+
 def config_json(config: TrainConfig) -> dict[str, Any]:
     return json.loads(json.dumps(dataclasses.asdict(config), default=str))
 
@@ -136,6 +141,18 @@ def to_record(metrics: dict[str, np.ndarray], families: tuple[str, ...]) -> dict
         else:
             record.update({f"{key}/{family}": float(v) for family, v in zip(families, value)})
     return record
+
+
+def progress_fields(record: dict[str, float]) -> dict[str, str]:
+    """The progress line's fields: pre -> post success and return, their gap (whether adaptation helps),
+    the inner step's KL (whether it moves the policy) and the throughput."""
+    return {
+        "S": f"{record['pre_success']:.2f}->{record['post_success']:.2f}",
+        "gap_S": f"{record['gap_success']:+.2f}",
+        "R": f"{record['pre_return']:.0f}->{record['post_return']:.0f}",
+        "inner_kl": f"{record['inner_kl']:.1e}",
+        "sps": f"{record['time/env_steps_per_s']:.0f}",
+    }
 
 
 def train(config: TrainConfig) -> Path:
@@ -214,13 +231,7 @@ def train(config: TrainConfig) -> Path:
                         writer.add_scalar(key_, value, iteration)
             if iteration % config.checkpoint_every == 0 or iteration == config.iterations:
                 checkpointer.save(train_state)
-            bar.set_postfix(
-                pre_R=f"{record['pre_return']:.1f}",
-                post_R=f"{record['post_return']:.1f}",
-                pre_S=f"{record['pre_success']:.2f}",
-                post_S=f"{record['post_success']:.2f}",
-                sps=f"{record['time/env_steps_per_s']:.0f}",
-            )
+            bar.set_postfix(progress_fields(record))
             bar.update()
     bar.close()
     writer.close()
@@ -240,9 +251,39 @@ def use_cpu_devices(count: int) -> None:
     os.environ["XLA_FLAGS"] = " ".join(flags + [f"--xla_force_host_platform_device_count={count}"])
 
 
+def split_preset(argv: list[str]) -> tuple[str, list[str]]:
+    """(`--preset NAME` or `--preset=NAME`, the other arguments); "default" if not given.
+
+    Raises:
+      ValueError: for an unknown preset or a missing name.
+    """
+    name, rest, args = "default", [], list(argv)
+    while args:
+        arg = args.pop(0)
+        if arg == "--preset":
+            if not args:
+                raise ValueError(f"--preset needs a name; allowed: {', '.join(PRESETS)}")
+            name = args.pop(0)
+        elif arg.startswith("--preset="):
+            name = arg.split("=", 1)[1]
+        else:
+            rest.append(arg)
+    if name not in PRESETS:
+        raise ValueError(f"unknown preset {name!r}; allowed: " + "; ".join(f"{k} ({v[0]})" for k, v in PRESETS.items()))
+    return name, rest
+
+
+def preset_config(name: str) -> TrainConfig:
+    """The TrainConfig whose algorithm settings are preset `name` (the run's sizes stay the defaults)."""
+    base = TrainConfig()
+    return dataclasses.replace(base, maml=dataclasses.replace(base.maml, **PRESETS[name][1]))
+
+
 def main(argv: list[str] | None = None) -> None:
     try:
-        config = tyro.cli(TrainConfig, args=argv, prog="python -m mjx_maml.train", config=(tyro.conf.OmitArgPrefixes,))
+        preset, argv = split_preset(sys.argv[1:] if argv is None else argv)
+        config = tyro.cli(TrainConfig, args=argv, default=preset_config(preset), prog="python -m mjx_maml.train",
+                          config=(tyro.conf.OmitArgPrefixes,), description=TRAIN_HELP)
         use_cpu_devices(config.cpu_devices or default_cpu_devices(config.algorithm_config.meta_batch_size))
         train(config)
     except ValueError as err:

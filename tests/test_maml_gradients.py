@@ -12,6 +12,7 @@ import pytest
 
 from mjx_maml import advantages, losses
 from mjx_maml.agents.maml import MAMLConfig, MAMLLearner
+from mjx_maml.normalization import ObsStats
 from mjx_maml.policy import gaussian_log_prob
 from mjx_maml.rollout import rollout
 from tests import pointmass
@@ -51,10 +52,10 @@ def frozen_data():
     @jax.jit
     def collect(theta):
         pre = f64(rollout(env, learner.policy.apply, per_task(f32(theta)), env_tasks, jax.random.split(jax.random.PRNGKey(5), 2), 6))
-        pre_adv = adv_of(pre)
-        phi = learner.adapt(theta, pre, pre_adv)
+        inner, inner_adv = jax.tree.map(lambda x: x[None], (pre, adv_of(pre)))  # K = 1 inner step's data
+        phi = learner.adapt(theta, inner, inner_adv)
         post = f64(rollout(env, learner.policy.apply, f32(phi), env_tasks, jax.random.split(jax.random.PRNGKey(6), 2), 6))
-        return pre, pre_adv, post, adv_of(post)
+        return inner, inner_adv, post, adv_of(post)
 
     return theta, collect(theta)
 
@@ -183,3 +184,45 @@ def test_dice_value_away_from_theta_is_importance_weighted():
     prev = jnp.concatenate([jnp.ones((adv.shape[0], 1)), prefix[:, :-1]], axis=1)
     expected = jnp.mean((prefix - prev) * adv)
     assert float(losses.dice_objective(logp(phi), logp(theta), adv)) == pytest.approx(float(expected), rel=1e-5)
+
+
+@pytest.mark.parametrize(
+    "changes",
+    [{"inner_step": "kl", "inner_kl_target": 0.02}, {"adapt_steps": 2}, {"normalize_obs": True}],
+    ids=["kl-inner-step", "two-inner-steps", "normalised-obs"],
+)
+def test_meta_gradient_matches_finite_differences_for_the_inner_step_variants(changes):
+    """Second order through a KL-targeted step (its length depends on theta), through two inner steps
+    (each on its own data), and through the observation standardisation (fixed statistics)."""
+    with jax.enable_x64(True):
+        theta, (inner, inner_adv, post, post_adv) = frozen_data()
+        suite = pointmass.SUITES["test:pointmass"](0)
+        config = dataclasses.replace(CONFIG, **changes)
+        learner = MAMLLearner(config, suite.make_env(suite.task_set.train_families, 4), suite.task_set)
+        if config.adapt_steps == 2:  # the second step fitted on other (here: the post-adaptation) data
+            inner, inner_adv = jax.tree.map(lambda a, b: jnp.concatenate([a, b[None]]), (inner, inner_adv), (post, post_adv))
+        stats = None
+        if config.normalize_obs:
+            stats = ObsStats.init(39).update(post.obs)
+            stats = jax.tree.map(lambda x: x.astype(jnp.float64), stats)
+        loss = jax.jit(lambda t: learner.meta_loss(t, inner, inner_adv, post, post_adv, obs_stats=stats))
+        grad = jax.jit(jax.grad(loss))(theta)
+        for direction in random_directions(theta, 3, seed=2):
+            analytic, numeric = float(dot(grad, direction)), float(directional_fd(loss, theta, direction))
+            assert abs(analytic - numeric) <= 1e-3 * abs(numeric) + 1e-10, (changes, analytic, numeric)
+
+
+def test_meta_gradient_reaches_learned_inner_step_sizes():
+    """Meta-SGD: the meta-gradient w.r.t. the per-parameter step sizes matches finite differences."""
+    with jax.enable_x64(True):
+        theta, data = frozen_data()
+        suite = pointmass.SUITES["test:pointmass"](0)
+        learner = MAMLLearner(dataclasses.replace(CONFIG, learn_inner_lr=True), suite.make_env(("reach",), 4), suite.task_set)
+        lrs0 = jax.tree.map(lambda x: jnp.full_like(x, CONFIG.inner_lr), theta)
+        loss = jax.jit(lambda lrs: learner.meta_loss(theta, *data, inner_lrs=lrs))
+        grad = jax.jit(jax.grad(loss))(lrs0)
+        assert float(dot(grad, grad)) > 0
+        for direction in random_directions(lrs0, 3, seed=3):
+            direction = jax.tree.map(lambda d: 1e-3 * d, direction)
+            analytic, numeric = float(dot(grad, direction)), float(directional_fd(loss, lrs0, direction))
+            assert abs(analytic - numeric) <= 1e-3 * abs(numeric) + 1e-12, (analytic, numeric)

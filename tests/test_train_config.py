@@ -14,6 +14,7 @@ import pytest
 
 from mjx_maml import suites
 from mjx_maml.checkpoint import Checkpointer
+from mjx_maml.normalization import ObsStats
 from mjx_maml.agents.maml import MAMLConfig, TrainState
 from mjx_maml.train import TrainConfig, train
 
@@ -130,7 +131,9 @@ def test_checkpoint_is_written_to_a_temporary_dir_then_renamed(tmp_path, monkeyp
     rename = os.rename
     monkeypatch.setattr(os, "rename", lambda src, dst: (renames.append((str(src), str(dst))), rename(src, dst))[1])
     checkpointer = Checkpointer(tmp_path / "ck")
-    checkpointer.save(TrainState({"w": jnp.ones(3)}, (), jax.random.PRNGKey(0), jnp.array(4, jnp.int32)))
+    state = TrainState(params={"w": jnp.ones(3)}, inner_lrs={"w": jnp.ones(3)}, opt_state=(), obs_stats=ObsStats.init(3),
+                       rng=jax.random.PRNGKey(0), iteration=jnp.array(4, jnp.int32))
+    checkpointer.save(state)
     final = str((tmp_path / "ck" / "4").absolute())
     assert (final + ".orbax-checkpoint-tmp", final) in [(src.split("-tmp")[0] + "-tmp", dst) for src, dst in renames]
     assert checkpointer.latest_step() == 4

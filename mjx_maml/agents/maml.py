@@ -1,28 +1,31 @@
-"""MAML with PPO inner and outer updates, fully on device.
+"""MAML with PPO inner updates and a PPO or TRPO outer update, fully on device.
 
 One meta-iteration (`MAMLLearner.meta_iteration`, a single jitted function) composes the stages,
-each a method that benchmarks and tests can call on its own:
+each a method that benchmarks and tests can call on its own. With K = `adapt_steps`:
 
   1. `sample`: `meta_batch_size` train tasks per family from the TaskSet (family-major) and per-task
-     noise keys, laid out in device blocks,
-  2. `rollout`: `episodes_per_task` episodes per task with theta (pre-adaptation),
-  3. `advantages` per task (linear-baseline GAE), then `adapt`: the inner update
-     (`mjx_maml.updates.make_update` with SGD at `inner_lr`, `adapt_steps * ppo_epochs` steps,
-     differentiable) -> phi_i(theta),
-  4. `rollout` of fresh episodes of the same tasks with each phi_i (post-adaptation),
-  5. `outer_step`: `outer_epochs` Adam steps on the PPO surrogate of the post-adaptation data
-     (`meta_loss`), differentiated w.r.t. theta through the inner updates (full second order unless
-     `first_order`).
+     noise keys for K + 1 rollouts, laid out in device blocks,
+  2. K + 1 rollout phases: phase k rolls out `episodes_per_task` FRESH episodes of every task with
+     phi_k (phi_0 = theta, the pre-adaptation data), fits per-task advantages and takes the inner
+     update phi_{k+1} = U(phi_k, data_k) (`inner_update`: `ppo_epochs` steps of SGD at `inner_lr`,
+     of Meta-SGD's learned step sizes, or of a KL-targeted length); phase K's data is the
+     post-adaptation data,
+  3. `outer_step` on the post-adaptation surrogate of phi_K(theta) (`meta_loss`), recomputed from the
+     stored data of every inner step and differentiated w.r.t. theta through the K inner updates
+     (full second order unless `first_order`): "ppo" (`outer_epochs` Adam steps, clipped, stopped
+     early at `outer_kl_stop`) or "trpo" (`mjx_maml.trpo`),
+  4. the observation statistics are updated with the pre-adaptation observations (used frozen in
+     the next iteration), and the diagnostics are computed (`metrics`).
 
-All inner steps reuse the pre-adaptation data, with the sampling log-probs as the ratio's
-denominator; each outer epoch recomputes phi(theta) from that stored data.
+Each inner step's surrogate keeps its data's sampling log-probs as the ratio's denominator, as
+ProMP's and garage's MAML do.
 
 Scale-out: the meta-batch is split over the devices of a 1-D `jax.sharding.Mesh` (axis
 `sharding.BATCH_AXIS`) with `jax.shard_map`: every device gets `meta_batch_size / n_devices` tasks of
-every family (so each device's env batch is family-major), theta and Adam's state are replicated, and
-the meta-gradient is averaged across devices (`lax.pmean`) before the replicated Adam step. Tasks and
-per-task noise keys are drawn for the whole meta-batch first, so any device count computes the same
-meta-iteration. The mesh may span several hosts (`jax.distributed`).
+every family (so each device's env batch is family-major), theta, the step sizes, Adam's state and
+the statistics are replicated, and gradients, Fisher-vector products and metrics are averaged across
+devices (`lax.pmean`). Tasks and per-task noise keys are drawn for the whole meta-batch first, so any
+device count computes the same meta-iteration. The mesh may span several hosts (`jax.distributed`).
 """
 
 from __future__ import annotations
@@ -40,10 +43,12 @@ from envs.core import BatchEnv
 from mjx_maml import advantages, losses
 from mjx_maml.agents.maml_config import MAMLConfig
 from mjx_maml.learner import Adapter, Algorithm, register_algorithm
-from mjx_maml.policy import make_policy
+from mjx_maml.normalization import ObsStats
+from mjx_maml.policy import Policy, make_policy
 from mjx_maml.rollout import Trajectory, episode_stats, rollout
 from mjx_maml.sharding import BATCH_AXIS, device_mesh
-from mjx_maml.updates import make_update
+from mjx_maml.trpo import trpo_step
+from mjx_maml.updates import Update, make_kl_update, make_update, per_parameter_sgd
 
 
 class TaskSet(Protocol):
@@ -56,12 +61,28 @@ class TaskSet(Protocol):
 
 @struct.dataclass
 class TrainState:
-    """Everything a checkpoint holds: theta, Adam's state, the running PRNGKey and the iteration."""
+    """Everything a checkpoint holds.
+
+    Attributes:
+      params: theta, the policy's flax variables.
+      inner_lrs: per-parameter inner step sizes like `params` (meta-learned with `learn_inner_lr`,
+        else constant at `inner_lr`).
+      opt_state: the outer Adam state (of (params, inner_lrs) with `learn_inner_lr`, else of params).
+      obs_stats: the observation statistics the next iteration uses (`normalize_obs`).
+      rng: the running PRNGKey; iteration: () int32 meta-iterations done.
+    """
 
     params: Any
+    inner_lrs: Any
     opt_state: Any
+    obs_stats: ObsStats
     rng: jax.Array
     iteration: jax.Array
+
+
+def _stack(tree: Any) -> Any:
+    """A leading axis of 1 on every leaf (one inner step's data as a K = 1 stack)."""
+    return jax.tree.map(lambda x: x[None], tree)
 
 
 class MAMLLearner:
@@ -100,13 +121,7 @@ class MAMLLearner:
             raise ValueError(f"horizon {config.horizon} exceeds the env's episode_length {env.episode_length}")
         self.policy = make_policy(config, env.observation_size, env.action_size)
         self.optimizer = optax.adam(config.outer_lr)
-        self.inner_optimizer = optax.sgd(config.inner_lr)
-        inner_objective = lambda new, old, adv: losses.inner_objective(config.estimator, new, old, adv, config.clip)  # noqa: E731
-        self._inner_update = make_update(self.policy, self.inner_optimizer, inner_objective, config.ppo_epochs)
-        self._inner_sgd = make_update(
-            self.policy, self.inner_optimizer, inner_objective, config.adapt_steps * config.ppo_epochs
-        )
-        self.env_steps_per_iteration = 2 * env.batch_size * self.n_devices * config.horizon
+        self.env_steps_per_iteration = config.env_rollouts * env.batch_size * self.n_devices * config.horizon
 
         # Train state and keys live replicated on the mesh, so every call sees the same input shardings
         # (one compilation) and every host of a multi-host mesh holds the same theta.
@@ -114,92 +129,218 @@ class MAMLLearner:
         self.init = jax.jit(self._init, out_shardings=on_mesh)
         self.meta_iteration = jax.jit(self._meta_iteration, in_shardings=(on_mesh, on_mesh), out_shardings=on_mesh)
 
-    # ------------------------------------------------------------------------------ the stages
+    # ------------------------------------------------------------------------------ building blocks
+    def _meta_params(self, params: Any, inner_lrs: Any) -> Any:
+        """What the outer step optimises: theta, and the step sizes with `learn_inner_lr`."""
+        return (params, inner_lrs) if self.config.learn_inner_lr else params
+
+    def _split_meta(self, meta: Any, inner_lrs: Any) -> tuple[Any, Any]:
+        return meta if self.config.learn_inner_lr else (meta, inner_lrs)
+
+    def acting_policy(self, obs_stats: ObsStats | None) -> Policy:
+        """The policy that acts and learns during an iteration: standardising with the frozen
+        statistics under `normalize_obs`, on raw observations otherwise."""
+        return self.policy.with_obs_stats(obs_stats if self.config.normalize_obs else None)
+
+    def inner_update(self, policy: Policy, inner_lrs: Any) -> tuple[Update, Any]:
+        """(one inner update of one task, `params -> opt_state` of it): `ppo_epochs` steps on the
+        estimator's clipped surrogate, of SGD at `inner_lr`, Meta-SGD at `inner_lrs` or KL-targeted."""
+        c = self.config
+
+        def objective(new, old, adv):
+            return losses.inner_objective(c.estimator, new, old, adv, c.clip)
+
+        if c.inner_step == "kl":
+            return make_kl_update(policy, objective, c.ppo_epochs, c.inner_kl_target), lambda params: ()
+        optimizer = per_parameter_sgd(inner_lrs) if c.learn_inner_lr else optax.sgd(c.inner_lr)
+        return make_update(policy, optimizer, objective, c.ppo_epochs), optimizer.init
+
     def _init(self, rng: jax.Array) -> TrainState:
-        """Fresh theta and Adam state; the rest of `rng` is kept as the running key."""
+        """Fresh theta, step sizes, Adam state and statistics; the rest of `rng` is the running key."""
         init_rng, rng = jax.random.split(rng)
         params = self.policy.init(init_rng)
-        return TrainState(params, self.optimizer.init(params), rng, jnp.zeros((), jnp.int32))
+        inner_lrs = jax.tree.map(lambda x: jnp.full_like(x, self.config.inner_lr), params)
+        opt_state = self.optimizer.init(self._meta_params(params, inner_lrs))
+        stats = ObsStats.init(self.env.observation_size)
+        return TrainState(params, inner_lrs, opt_state, stats, rng, jnp.zeros((), jnp.int32))
 
-    def sample(self, rng: jax.Array) -> tuple[Any, jax.Array, jax.Array]:
-        """(tasks, pre_rngs, post_rngs) of one meta-iteration for the whole mesh, in device blocks.
+    # ------------------------------------------------------------------------------ the stages
+    def sample(self, rng: jax.Array) -> tuple[Any, jax.Array]:
+        """(tasks, rollout keys) of one meta-iteration for the whole mesh, in device blocks.
 
-        Tasks (F * K,) are drawn family-major and per-task noise keys (F * K,) for the pre- and
-        post-adaptation rollouts; all are then laid out as D device blocks, each family-major.
+        Tasks (F * K,) are drawn family-major and, for each of the `adapt_steps + 1` rollouts, one
+        noise key per task: keys (F * K, adapt_steps + 1, 2). Both are laid out as D device blocks,
+        each family-major.
         """
-        task_rng, pre_rng, post_rng = jax.random.split(rng, 3)
+        task_rng, *phase_rngs = jax.random.split(rng, 1 + self.config.env_rollouts)
         tasks = self.task_set.sample(task_rng, "train", self.config.meta_batch_size)
         n_all = self.n_families * self.config.meta_batch_size
-        pre_rngs, post_rngs = jax.random.split(pre_rng, n_all), jax.random.split(post_rng, n_all)
-        return layout.device_major((tasks, pre_rngs, post_rngs), self.n_families, self.n_devices)
+        keys = jnp.stack([jax.random.split(key, n_all) for key in phase_rngs], axis=1)
+        return layout.device_major((tasks, keys), self.n_families, self.n_devices)
 
-    def rollout(self, params_per_task: Any, tasks: Any, task_rngs: jax.Array) -> Trajectory:
+    def rollout(self, params_per_task: Any, tasks: Any, task_rngs: jax.Array, policy: Policy | None = None) -> Trajectory:
         """`episodes_per_task` episodes of each of one device's tasks (N,), each with its own params."""
+        policy = self.policy if policy is None else policy
         env_tasks = layout.repeat_episodes(tasks, self.config.episodes_per_task)
-        return rollout(self.env, self.policy.apply, params_per_task, env_tasks, task_rngs, self.config.horizon)
+        return rollout(self.env, policy.apply, params_per_task, env_tasks, task_rngs, self.config.horizon)
 
     def advantages(self, traj: Trajectory) -> jax.Array:
         """(N, E, T) normalised advantages of every task's own samples."""
         c = self.config
-        return jax.vmap(advantages.task_advantages, in_axes=(0, 0, None, None, None))(
-            traj.obs, traj.reward, c.gamma, c.gae_lambda, c.baseline
+        return jax.vmap(advantages.task_advantages, in_axes=(0, 0, None, None, None, None, None))(
+            traj.obs, traj.reward, c.gamma, c.gae_lambda, c.baseline, c.baseline_ridge, c.baseline_holdout
         )
 
-    def adapt(self, theta: Any, traj: Trajectory, adv: jax.Array) -> Any:
-        """phi_i(theta) of every task (N,) from its (E, T) pre-adaptation samples."""
+    def adapt(self, theta: Any, inner: Trajectory, inner_adv: jax.Array, inner_lrs: Any = None,
+              obs_stats: ObsStats | None = None) -> Any:
+        """phi_K(theta) of every task (N,) from the stored data of its K inner steps.
+
+        Args:
+          theta: the meta-params (no task axis).
+          inner: Trajectory (K, N, E, T, ...): the data step k was fitted on; inner_adv (K, N, E, T).
+          inner_lrs: step sizes (default: `inner_lr` everywhere); obs_stats: the frozen statistics.
+        """
+        inner_lrs = jax.tree.map(lambda x: jnp.full_like(x, self.config.inner_lr), theta) if inner_lrs is None else inner_lrs
+        update, init_opt = self.inner_update(self.acting_policy(obs_stats), inner_lrs)
 
         def adapt_one(traj, adv):
-            phi, _ = self._inner_sgd(theta, self.inner_optimizer.init(theta), traj, adv)
+            def step(carry, data):
+                return update(*carry, *data), None
+
+            phi, _ = jax.lax.scan(step, (theta, init_opt(theta)), (traj, adv))[0]
             if self.config.first_order:
                 phi = jax.tree.map(lambda t, p: t + jax.lax.stop_gradient(p - t), theta, phi)
             return phi
 
-        return jax.vmap(adapt_one)(traj, adv)
+        return jax.vmap(adapt_one, in_axes=(1, 1))(inner, inner_adv)
 
-    def meta_loss(self, theta: Any, pre: Trajectory, pre_adv: jax.Array, post: Trajectory, post_adv: jax.Array) -> jax.Array:
-        """Minus the mean over tasks of the outer PPO surrogate of phi_i(theta) on post_i."""
-        phi = self.adapt(theta, pre, pre_adv)
-        logp = jax.vmap(self.policy.log_prob)(phi, post.obs, post.action)
-        per_task = jax.vmap(losses.outer_objective, in_axes=(0, 0, 0, None))(logp, post.logp, post_adv, self.config.clip)
-        return -per_task.mean()
+    def post_objective(self, phi: Any, post: Trajectory, post_adv: jax.Array, policy: Policy, clip: float | None) -> jax.Array:
+        """Mean over tasks of the outer surrogate of per-task `phi` on their post-adaptation data
+        (PPO's clipped surrogate, or the plain likelihood-ratio surrogate for `clip` None)."""
+        logp = jax.vmap(policy.log_prob)(phi, post.obs, post.action)
+        if clip is None:
+            return jax.vmap(losses.surrogate)(logp, post.logp, post_adv).mean()
+        return jax.vmap(losses.outer_objective, in_axes=(0, 0, 0, None))(logp, post.logp, post_adv, clip).mean()
 
-    def outer_step(self, params, opt_state, pre, pre_adv, post, post_adv, axis_name: str | None = None):
-        """`outer_epochs` Adam steps on `meta_loss`; the gradient is averaged over `axis_name` if given.
+    def meta_loss(self, theta: Any, inner: Trajectory, inner_adv: jax.Array, post: Trajectory, post_adv: jax.Array,
+                  inner_lrs: Any = None, obs_stats: ObsStats | None = None) -> jax.Array:
+        """Minus the mean over tasks of the outer PPO surrogate of phi_i(theta) on post_i (inner data
+        (K, N, ...) as in `adapt`)."""
+        phi = self.adapt(theta, inner, inner_adv, inner_lrs, obs_stats)
+        return -self.post_objective(phi, post, post_adv, self.acting_policy(obs_stats), self.config.clip)
+
+    def outer_step(self, params, inner_lrs, opt_state, inner, inner_adv, post, post_adv, obs_stats=None,
+                   axis_name: str | None = None):
+        """The meta-update of theta (and the step sizes with `learn_inner_lr`).
 
         Returns:
-          (params, opt_state, losses (outer_epochs,), gradient norms (outer_epochs,)).
+          (params, inner_lrs, opt_state, info) with info's scalars `outer_loss` (before the step),
+          `grad_norm` (of the first meta-gradient) and `outer_steps` (Adam steps taken, or 1 / 0 for
+          an accepted / rejected TRPO step); averaged over `axis_name` if given.
         """
+        c = self.config
+        mean = (lambda x: jax.lax.pmean(x, axis_name)) if axis_name is not None else (lambda x: x)
+        policy = self.acting_policy(obs_stats)
+
+        def adapted(meta):
+            theta, lrs = self._split_meta(meta, inner_lrs)
+            return self.adapt(theta, inner, inner_adv, lrs, obs_stats)
+
+        def task_kl(phi_old, phi):
+            return jax.vmap(policy.kl)(phi_old, phi, post.obs).mean()
+
+        meta = self._meta_params(params, inner_lrs)
+        if c.outer_step == "trpo":
+            phi_old = jax.lax.stop_gradient(adapted(meta))
+            meta, info = trpo_step(
+                lambda m: -self.post_objective(adapted(m), post, post_adv, policy, None),
+                lambda m: task_kl(phi_old, adapted(m)),
+                meta, c.outer_max_kl, c.cg_iters, c.cg_damping, c.line_search_steps, c.line_search_ratio, axis_name,
+            )
+            params, inner_lrs = self._split_meta(meta, inner_lrs)
+            return params, inner_lrs, opt_state, {
+                "outer_loss": info.loss_before, "grad_norm": info.grad_norm, "outer_steps": info.accepted.astype(jnp.float32),
+            }
+
+        def loss_and_phi(m):
+            phi = adapted(m)
+            return -self.post_objective(phi, post, post_adv, policy, c.clip), phi
+
+        phi_start = jax.lax.stop_gradient(adapted(meta)) if c.outer_kl_stop > 0 else None
 
         def epoch(carry, _):
-            params, opt_state = carry
-            loss, grads = jax.value_and_grad(self.meta_loss)(params, pre, pre_adv, post, post_adv)
-            if axis_name is not None:
-                loss, grads = jax.lax.pmean((loss, grads), axis_name)
-            updates, opt_state = self.optimizer.update(grads, opt_state, params)
-            return (optax.apply_updates(params, updates), opt_state), (loss, optax.tree.norm(grads))
+            meta, opt_state, stopped, taken = carry
+            (loss, phi), grads = jax.value_and_grad(loss_and_phi, has_aux=True)(meta)
+            loss, grads = mean((loss, grads))
+            if phi_start is not None:
+                stopped = stopped | (mean(task_kl(phi_start, phi)) > c.outer_kl_stop)
+            updates, new_opt_state = self.optimizer.update(grads, opt_state, meta)
+            keep = lambda old, new: jax.tree.map(lambda a, b: jnp.where(stopped, a, b), old, new)  # noqa: E731
+            meta, opt_state = keep(meta, optax.apply_updates(meta, updates)), keep(opt_state, new_opt_state)
+            return (meta, opt_state, stopped, taken + (~stopped).astype(jnp.float32)), (loss, optax.tree.norm(grads))
 
-        (params, opt_state), (loss, grad_norm) = jax.lax.scan(
-            epoch, (params, opt_state), None, length=self.config.outer_epochs
+        start = (meta, opt_state, jnp.zeros((), bool), jnp.zeros((), jnp.float32))
+        (meta, opt_state, _, taken), (loss, grad_norm) = jax.lax.scan(epoch, start, None, length=c.outer_epochs)
+        params, inner_lrs = self._split_meta(meta, inner_lrs)
+        return params, inner_lrs, opt_state, {"outer_loss": loss[0], "grad_norm": grad_norm[0], "outer_steps": taken}
+
+    def diagnostics(self, theta, new_theta, inner_lrs, pre, pre_adv, phi, post, obs_stats) -> dict[str, jax.Array]:
+        """One device's per-task diagnostics of an iteration (averaged over devices by the caller).
+
+        `inner_kl` (N,): KL(pi_theta || pi_phi_K) on each task's pre-adaptation observations;
+        `outer_kl`: KL(pi_theta || pi_theta') of the meta-policy's step on the post-adaptation
+        observations; `inner_grad_norm` (N,): the norm of each task's first inner gradient;
+        `baseline_ev` / `baseline_ev_heldout` (N,): the baseline's explained variance on the
+        pre-adaptation data, in-sample and on held-out episodes (`advantages.baseline_diagnostics`).
+        """
+        c = self.config
+        policy = self.acting_policy(obs_stats)
+        inner_kl = jax.vmap(lambda p, obs: policy.kl(theta, p, obs))(phi, pre.obs)
+        outer_kl = policy.kl(theta, new_theta, post.obs)
+
+        def inner_grad(traj, adv):
+            def loss(p):
+                return -losses.inner_objective(c.estimator, policy.log_prob(p, traj.obs, traj.action), traj.logp, adv, c.clip)
+
+            return optax.tree.norm(jax.grad(loss)(theta))
+
+        ev_in, ev_out = jax.vmap(advantages.baseline_diagnostics, in_axes=(0, 0, None, None, None))(
+            pre.obs, pre.reward, c.gamma, c.baseline, c.baseline_ridge
         )
-        return params, opt_state, loss, grad_norm
+        return {"inner_kl": inner_kl, "outer_kl": outer_kl, "inner_grad_norm": jax.vmap(inner_grad)(pre, pre_adv),
+                "baseline_ev": ev_in, "baseline_ev_heldout": ev_out}
 
-    def _device_iteration(self, params, opt_state, tasks, pre_rngs, post_rngs):
-        """One device's share: its tasks' rollouts and adaptation; the gradient averaged over devices."""
+    def _device_iteration(self, state: TrainState, tasks, keys):
+        """One device's share: its tasks' rollouts and adaptation; gradients averaged over devices."""
+        c = self.config
+        params, inner_lrs, stats = state.params, state.inner_lrs, state.obs_stats
+        policy = self.acting_policy(stats)
+        update, init_opt = self.inner_update(policy, inner_lrs)
         theta_per_task = jax.tree.map(lambda x: jnp.broadcast_to(x, (self.n_tasks,) + x.shape), params)
 
-        def phase(policy_params, rngs):
-            """Rolls out with per-task `policy_params`; the adapted phi of that data is the next phase's."""
-            traj = self.rollout(policy_params, tasks, rngs)
+        def phase(carry, rngs):
+            """Rolls out with per-task params phi_k and takes the inner update to phi_{k+1}."""
+            phi, opt = carry
+            traj = self.rollout(phi, tasks, rngs, policy)
             adv = self.advantages(traj)
-            return self.adapt(params, traj, adv), (traj, adv)
+            return jax.vmap(update)(phi, opt, traj, adv), (traj, adv, phi)
 
-        # Pre- then post-adaptation as one scan of two phases, so the env's step (most of the
-        # program) is compiled once, not twice; the second phase's adaptation is discarded.
-        _, (trajs, advs) = jax.lax.scan(phase, theta_per_task, jnp.stack([pre_rngs, post_rngs]))
-        pre, post = (jax.tree.map(lambda x, i=i: x[i], trajs) for i in (0, 1))
-        new_params, opt_state, loss, grad_norm = self.outer_step(
-            params, opt_state, pre, advs[0], post, advs[1], axis_name=BATCH_AXIS
+        # The K + 1 rollouts are one scan, so the env's step (most of the program) is compiled once;
+        # the last phase's inner update is discarded.
+        start = (theta_per_task, jax.vmap(init_opt)(theta_per_task))
+        _, (trajs, advs, phis) = jax.lax.scan(phase, start, jnp.swapaxes(keys, 0, 1))
+        K = c.adapt_steps
+        inner, inner_adv = jax.tree.map(lambda x: x[:K], trajs), advs[:K]
+        pre = jax.tree.map(lambda x: x[0], trajs)
+        post, post_adv = jax.tree.map(lambda x: x[K], trajs), advs[K]
+        phi = jax.tree.map(lambda x: x[K], phis)
+
+        new_params, new_lrs, opt_state, info = self.outer_step(
+            params, inner_lrs, state.opt_state, inner, inner_adv, post, post_adv, stats, axis_name=BATCH_AXIS
         )
+        new_stats = stats.update(pre.obs, BATCH_AXIS) if c.normalize_obs else stats
+
+        diag = self.diagnostics(params, new_params, inner_lrs, pre, advs[0], phi, post, stats)
         pre_return, pre_success = episode_stats(pre)
         post_return, post_success = episode_stats(post)
         metrics = {
@@ -207,27 +348,40 @@ class MAMLLearner:
             "post_return": post_return.mean(),
             "pre_success": pre_success.mean(),
             "post_success": post_success.mean(),
+            "gap_return": post_return.mean() - pre_return.mean(),
+            "gap_success": post_success.mean() - pre_success.mean(),
             "post_success_per_family": post_success.reshape(self.n_families, -1).mean(-1),
+            "inner_kl": diag["inner_kl"].mean(),
+            "outer_kl": diag["outer_kl"],
+            "inner_grad_norm": diag["inner_grad_norm"].mean(),
+            "baseline_ev": diag["baseline_ev"].mean(),
+            "baseline_ev_heldout": diag["baseline_ev_heldout"].mean(),
         }
         metrics = jax.lax.pmean(metrics, BATCH_AXIS)
-        metrics.update(outer_loss=loss[0], grad_norm=grad_norm[0], policy_std=jnp.exp(params["params"]["log_std"]).mean())
-        return new_params, opt_state, metrics
+        metrics.update(
+            info,
+            inner_kl_max=jax.lax.pmax(diag["inner_kl"].max(), BATCH_AXIS),
+            policy_std=jnp.exp(params["params"]["log_std"]).mean(),
+            inner_lr=jnp.mean(jnp.concatenate([x.reshape(-1) for x in jax.tree.leaves(inner_lrs)])),
+        )
+        new_state = state.replace(params=new_params, inner_lrs=new_lrs, opt_state=opt_state, obs_stats=new_stats)
+        return new_state, metrics
 
     def _meta_iteration(self, train_state: TrainState, rng: jax.Array):
         replicated, split = PartitionSpec(), PartitionSpec(BATCH_AXIS)
         sharded_iteration = jax.shard_map(
             self._device_iteration,
             mesh=self.mesh,
-            in_specs=(replicated, replicated, split, split, split),
-            out_specs=(replicated, replicated, replicated),
-            # Outputs are replicated by construction (pmean'ed gradient and metrics, identical Adam
-            # steps); the env's scans carry device-invariant constants that the varying-axes checker
-            # would reject.
+            in_specs=(replicated, split, split),
+            out_specs=(replicated, replicated),
+            # Outputs are replicated by construction (pmean'ed gradients and metrics, identical
+            # optimiser steps); the env's scans carry device-invariant constants that the
+            # varying-axes checker would reject.
             check_vma=False,
         )
-        tasks, pre_rngs, post_rngs = self.sample(rng)
-        params, opt_state, metrics = sharded_iteration(train_state.params, train_state.opt_state, tasks, pre_rngs, post_rngs)
-        return TrainState(params, opt_state, train_state.rng, train_state.iteration + 1), metrics
+        tasks, keys = self.sample(rng)
+        state, metrics = sharded_iteration(train_state, tasks, keys)
+        return state.replace(iteration=train_state.iteration + 1), metrics
 
     # ------------------------------------------------------------------------------ MetaLearner
     def state_template(self) -> TrainState:
@@ -235,13 +389,17 @@ class MAMLLearner:
         return self.init(jax.random.PRNGKey(0))
 
     def adapter(self, state: TrainState) -> Adapter:
-        """Adaptation to a new task: one fresh-data inner update (`ppo_epochs` SGD steps) per step."""
+        """Adaptation to a new task: one fresh-data inner update per step, with the run's step sizes
+        and observation statistics (the policy is standardised by them for a from-scratch baseline too)."""
         c = self.config
+        policy = self.acting_policy(state.obs_stats)
+        update, init_opt = self.inner_update(policy, state.inner_lrs)
 
         def advantage_fn(obs, reward):
-            return advantages.task_advantages(obs, reward, c.gamma, c.gae_lambda, c.baseline)
+            return advantages.task_advantages(obs, reward, c.gamma, c.gae_lambda, c.baseline, c.baseline_ridge,
+                                              c.baseline_holdout)
 
-        return Adapter(self.policy, state.params, self.inner_optimizer.init, self._inner_update, advantage_fn)
+        return Adapter(policy, state.params, init_opt, update, advantage_fn)
 
 
 register_algorithm("maml", Algorithm(MAMLConfig, MAMLLearner, "MAML-PPO: second-order meta-gradient through PPO inner steps"))

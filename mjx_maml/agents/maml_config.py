@@ -74,6 +74,8 @@ class MAMLConfig:
       baseline: per-task baseline: "linear" (garage/ProMP's feature regression, as published),
         "linear_std" (the same features standardised per column, ridge scaled to the data),
         "time" (time features only), "value" (a small MLP fitted per task and iteration).
+      baseline_ridge: "linear_std" and "time": the ridge as a multiple of the fitted sample count
+        (on standardised columns).
       baseline_holdout: fit the baseline of each episode on the task's other episodes (cross-fitting),
         so the advantages of an episode do not include its own overfit.
     """
@@ -106,6 +108,7 @@ class MAMLConfig:
     gamma: float = 0.99
     gae_lambda: float = 1.0
     baseline: Baseline = "linear"
+    baseline_ridge: float = 0.1
     baseline_holdout: bool = False
 
     def __post_init__(self):
@@ -120,7 +123,7 @@ class MAMLConfig:
             value = getattr(self, f.name)
             if isinstance(value, float) and not math.isfinite(value):
                 raise ValueError(f"{f.name} must be a finite number; got {value!r}")
-        for name in ("inner_lr", "outer_lr", "clip", "output_init_scale", "inner_kl_target", "outer_max_kl"):
+        for name in ("inner_lr", "outer_lr", "clip", "output_init_scale", "inner_kl_target", "outer_max_kl", "baseline_ridge"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0; got {getattr(self, name)!r}")
         for name in ("outer_kl_stop", "cg_damping"):
@@ -153,6 +156,14 @@ class MAMLConfig:
 # The seed paper's Table I: PPO epochs 3, clip 0.1, inner lr 0.01, outer lr 0.01 (Adam, one step on
 # the post-adaptation data), one adaptation step in training (5 at test: `evaluate --adapt-steps 5`),
 # a 2 x 100 network; garage's linear baseline, no observation normalisation, flax's initialisers.
-PAPER = MAMLConfig(
-    hidden_sizes=(100, 100), adapt_steps=1, ppo_epochs=3, inner_lr=0.01, outer_lr=0.01, outer_epochs=1, clip=0.1,
+PAPER_SETTINGS = dict(
+    hidden_sizes=(100, 100), init_log_std=0.0, output_init_scale=1.0, normalize_obs=False, adapt_steps=1,
+    ppo_epochs=3, inner_lr=0.01, inner_step="sgd", learn_inner_lr=False, estimator="lvc", first_order=False,
+    clip=0.1, outer_step="ppo", outer_lr=0.01, outer_epochs=1, outer_kl_stop=0.0, baseline="linear",
+    baseline_holdout=False,
 )
+# Named algorithm settings for `train --preset NAME`: (one-line description, MAMLConfig fields).
+PRESETS: dict[str, tuple[str, dict]] = {
+    "default": ("the best measured configuration (benchmarks/RESULTS.md §11)", {}),
+    "paper": ("the seed paper's Table I (PPO epochs 3, clip 0.1, inner lr 0.01, outer Adam lr 0.01, 2 x 100)", PAPER_SETTINGS),
+}

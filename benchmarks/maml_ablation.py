@@ -1,0 +1,189 @@
+"""The MAML-PPO ablation of benchmarks/RESULTS.md §11: the paper's settings, each change alone, all.
+
+Every (task, arm, seed) job meta-trains on `ML1:<task>` (goal hidden) for the same env-step budget
+and is then meta-tested on Meta-World's 50 test goals of the task (`evaluate --variants 50`, K fresh-
+data adaptation steps, no PPO baseline). Jobs run `--jobs` at a time, each pinned to its own
+`--cores-per-job` cores (`taskset`) and splitting its meta-batch over that many host devices; a job
+whose eval.json exists is skipped and a job with checkpoints but no eval resumes, so the sweep can be
+spread over several calls (e.g. 10-minute GPU-machine calls on its 16 cores) with `--time-budget`.
+
+    python benchmarks/maml_ablation.py run --out runs/ablation --tasks reach-v3 --seeds 0 1 2 --jobs 1
+    python benchmarks/maml_ablation.py summarize --out runs/ablation      # -> table.md, summary.json
+
+Arms (options after `train --preset paper`; "all" is every change together):
+"""
+
+from __future__ import annotations
+
+import argparse
+import concurrent.futures
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+# The run size of the trainer's default (ML1, 10 tasks x 4 episodes x 150 steps, before and after
+# adaptation: 12 000 env steps per meta-iteration).
+SIZE = ["--meta-batch-size", "10", "--episodes-per-task", "4", "--horizon", "150"]
+CHANGES = {
+    "inner": ["--inner-lr", "0.1", "--ppo-epochs", "1"],
+    "outer": ["--outer-step", "trpo"],
+    "norm": ["--normalize-obs", "--output-init-scale", "0.01"],
+    "baseline": ["--baseline", "linear_std"],
+}
+ARMS = {"paper": [], **CHANGES, "all": [a for change in CHANGES.values() for a in change]}
+ARM_HELP = {
+    "paper": "the seed paper's Table I (train --preset paper)",
+    "inner": "inner step: lr 0.1, one SGD step (ProMP / garage / learn2learn)",
+    "outer": "outer step: TRPO, KL 0.01, CG through the inner update, line search",
+    "norm": "observation standardisation + mean head initialised at 0.01 scale",
+    "baseline": "linear baseline on standardised features, ridge 0.1 x samples",
+    "all": "every change above together",
+}
+__doc__ += "\n".join(f"  {name:<9} {ARM_HELP[name]}: {' '.join(args) or '(none)'}" for name, args in ARMS.items()) + "\n"
+
+
+def job_dir(out: Path, task: str, arm: str, seed: int) -> Path:
+    return out / task / arm / f"seed{seed}"
+
+
+def run_job(out: Path, task: str, arm: str, seed: int, cores: list[int], args) -> dict:
+    """Trains (or resumes) one job and evaluates it; returns a status line's fields."""
+    run = job_dir(out, task, arm, seed)
+    if (run / "eval" / "eval.json").exists():
+        return {"job": str(run), "status": "done before"}
+    pin = ["taskset", "-c", ",".join(map(str, cores))] if cores else []
+    env = {**os.environ, "PYTHONUNBUFFERED": "1", "JAX_PLATFORMS": "cpu"}
+    resume = ["--resume"] if (run / "checkpoints").exists() else []
+    train = [*pin, sys.executable, "-m", "mjx_maml.train", "--preset", "paper", *SIZE, *ARMS[arm],
+             "--task-set", f"ML1:{task}", "--seed", str(seed), "--iterations", str(args.iterations),
+             "--checkpoint-every", "10", "--out-dir", str(run), "--cpu-devices", str(len(cores) or 1), *resume]
+    evaluate = [*pin, sys.executable, "-m", "mjx_maml.evaluate", "--run-dir", str(run), "--variants", "50",
+                "--adapt-steps", str(args.adapt_steps), "--report-steps", "0", "1", str(args.adapt_steps), "--no-baseline",
+                "--seed", str(seed)]
+    run.parent.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    deadline = args.deadline - time.time()
+    for name, cmd in (("train", train), ("evaluate", evaluate)):
+        left = args.deadline - time.time()
+        if left < 30:
+            return {"job": str(run), "status": f"out of time before {name}"}
+        with open(run.parent / f"seed{seed}.{name}.log", "a") as log:
+            try:
+                proc = subprocess.run(cmd, cwd=REPO, env=env, stdout=log, stderr=subprocess.STDOUT, timeout=left)
+            except subprocess.TimeoutExpired:
+                return {"job": str(run), "status": f"{name} stopped at the time budget (resumable)"}
+        if proc.returncode != 0:
+            return {"job": str(run), "status": f"{name} failed ({proc.returncode}); see {log.name}"}
+    del deadline
+    return {"job": str(run), "status": "done", "seconds": round(time.perf_counter() - t0, 1)}
+
+
+def run(args) -> None:
+    args.deadline = time.time() + args.time_budget if args.time_budget else math.inf
+    jobs = [(t, a, s) for t in args.tasks for a in args.arms for s in args.seeds]
+    per = args.cores_per_job
+    free = [list(range(i * per, (i + 1) * per)) for i in range(args.jobs)] if per else [[] for _ in range(args.jobs)]
+    with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
+        pending = {}
+        for job in jobs:
+            while len(pending) >= args.jobs:
+                done, _ = concurrent.futures.wait(pending, return_when=concurrent.futures.FIRST_COMPLETED)
+                for f in done:
+                    free.append(pending.pop(f))
+                    print(json.dumps(f.result()), flush=True)
+            cores = free.pop(0)
+            pending[pool.submit(run_job, args.out, *job, cores, args)] = cores
+        for f in concurrent.futures.as_completed(pending):
+            print(json.dumps(f.result()), flush=True)
+
+
+def seed_result(run: Path) -> dict | None:
+    """One finished job's numbers: meta-test success at k = 0, 1, K, training diagnostics, wall-clock."""
+    try:
+        result = json.loads((run / "eval" / "eval.json").read_text())
+        metrics = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines()]
+    except (OSError, json.JSONDecodeError):
+        return None
+    maml = result["maml"]
+    success = {k: e["mean"] for k, e in zip(maml["steps"], maml["success"]["all"])}
+    last = metrics[-10:]
+    mean = lambda key: sum(m.get(key, math.nan) for m in last) / len(last)  # noqa: E731
+    return {
+        "success": success,
+        "env_steps": metrics[-1]["env_steps"],
+        "iterations": len(metrics),
+        "train_s": sum(m["time/iteration_s"] for m in metrics),
+        "eval_s": result["wall_clock"]["total_s"],
+        "inner_kl": mean("inner_kl"),
+        "outer_kl": mean("outer_kl"),
+        "train_gap_success": mean("gap_success"),
+    }
+
+
+def t_interval(values: list[float]) -> tuple[float, float, float]:
+    """Mean and 95 % Student-t interval over seeds (NaN bounds for one seed)."""
+    from scipy import stats
+
+    n = len(values)
+    mean = sum(values) / n
+    if n < 2:
+        return mean, math.nan, math.nan
+    sd = math.sqrt(sum((v - mean) ** 2 for v in values) / (n - 1))
+    half = float(stats.t.ppf(0.975, n - 1)) * sd / math.sqrt(n)
+    return mean, mean - half, mean + half
+
+
+def summarize(args) -> None:
+    rows, table = {}, []
+    for task_dir in sorted(p for p in args.out.iterdir() if p.is_dir()):
+        for arm in ARMS:
+            seeds = [r for r in (seed_result(p) for p in sorted((task_dir / arm).glob("seed*")) if p.is_dir()) if r]
+            if not seeds:
+                continue
+            k_max = max(seeds[0]["success"])
+            cell = lambda k: t_interval([100 * s["success"][k] for s in seeds])  # noqa: E731
+            avg = lambda key: sum(s[key] for s in seeds) / len(seeds)  # noqa: E731
+            gap = t_interval([100 * (s["success"][1] - s["success"][0]) for s in seeds])
+            rows[f"{task_dir.name}/{arm}"] = {"seeds": seeds, "k0": cell(0), "k1": cell(1), f"k{k_max}": cell(k_max), "gap1": gap}
+            fmt = lambda m: f"{m[0]:.1f} [{m[1]:.1f}, {m[2]:.1f}]" if not math.isnan(m[1]) else f"{m[0]:.1f}"  # noqa: E731
+            table.append(
+                f"| {task_dir.name} | {arm} | {len(seeds)} | {fmt(cell(0))} | {fmt(cell(1))} | {fmt(cell(k_max))} | {fmt(gap)} "
+                f"| {avg('inner_kl'):.1e} | {avg('outer_kl'):.1e} | {avg('env_steps') / 1e6:.2f} M "
+                f"| {avg('train_s') / 60:.1f} + {avg('eval_s') / 60:.1f} |"
+            )
+    header = (
+        "| task | arm | seeds | success k=0 % | k=1 % | k=K % | gap k=1 - k=0 (points) | inner KL | outer KL | env steps | train + eval min |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|"
+    )
+    (args.out / "table.md").write_text(header + "\n" + "\n".join(table) + "\n")
+    (args.out / "summary.json").write_text(json.dumps(rows, indent=1))
+    print(header + "\n" + "\n".join(table))
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter,
+                                     epilog=__doc__.split("\n\n", 1)[1])
+    sub = parser.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("run", help="train and evaluate every (task, arm, seed) job not done yet")
+    r.add_argument("--out", type=Path, required=True)
+    r.add_argument("--tasks", nargs="+", default=["reach-v3", "push-v3"])
+    r.add_argument("--arms", nargs="+", default=list(ARMS), choices=list(ARMS))
+    r.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
+    r.add_argument("--iterations", type=int, default=100, help="meta-iterations per job (12 000 env steps each)")
+    r.add_argument("--adapt-steps", type=int, default=5, help="K, fresh-data adaptation steps at meta-test")
+    r.add_argument("--jobs", type=int, default=1, help="jobs at a time")
+    r.add_argument("--cores-per-job", type=int, default=0, help="pin each job to this many cores (0: no pinning, 1 device)")
+    r.add_argument("--time-budget", type=float, default=0, help="seconds; jobs stop (resumably) at the budget (0: none)")
+    s = sub.add_parser("summarize", help="the table of every finished job")
+    s.add_argument("--out", type=Path, required=True)
+    args = parser.parse_args(argv)
+    run(args) if args.command == "run" else summarize(args)
+
+
+if __name__ == "__main__":
+    main()
