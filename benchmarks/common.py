@@ -28,7 +28,7 @@ import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 from jax.sharding import Mesh, NamedSharding, PartitionSpec as P  # noqa: E402
 
-import envs.benchmarks  # noqa: E402
+import envs.task_sets  # noqa: E402
 
 FRAME_SKIP = 5  # physics steps per env step
 ACTION_STREAMS = 16  # env i of a batch follows action stream i % ACTION_STREAMS
@@ -45,8 +45,8 @@ def action_stream(steps: int, streams: int = ACTION_STREAMS, seed: int = ACTION_
 
 @functools.lru_cache(maxsize=None)
 def ml1_task_vectors(name: str) -> np.ndarray:
-    """(50, k) the ML1(name, TASK_SEED) train task vectors (identical to Meta-World's, see envs.benchmarks)."""
-    return envs.benchmarks.meta_world_rand_vecs([name], TASK_SEED)[name]
+    """(50, k) the ML1(name, TASK_SEED) train task vectors (identical to Meta-World's, see envs.task_sets)."""
+    return envs.task_sets.meta_world_rand_vecs([name], TASK_SEED)[name]
 
 
 # ----------------------------------------------------------------------------- the stepping program

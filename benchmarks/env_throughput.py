@@ -44,7 +44,7 @@ import common
 MIXED = "mixed"
 # Named mixed batches: "mixed" (every family), "mixed:ML10" / "mixed:PAPER" (a benchmark's
 # meta-train families, what the trainer steps), "mixed:reach-v3+push-v3" (the families listed).
-BENCHMARK_MIXES = {"ML10": common.envs.benchmarks.ML10_TRAIN, "PAPER": common.envs.benchmarks.PAPER_TRAIN, "MT10": common.envs.benchmarks.MT10}
+BENCHMARK_MIXES = {"ML10": common.envs.task_sets.ML10_TRAIN, "PAPER": common.envs.task_sets.PAPER_TRAIN, "MT10": common.envs.task_sets.MT10}
 
 
 def mixed_families(token: str) -> tuple[str, ...]:

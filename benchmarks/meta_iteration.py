@@ -35,8 +35,7 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 
-from envs import benchmarks as mw_benchmarks
-from envs import registry
+from envs import registry, task_sets
 from mjx_maml import advantages, suites
 from mjx_maml.maml import MAMLConfig, make_meta_learner
 from mjx_maml.rollout import rollout
@@ -47,15 +46,15 @@ ML10_EPISODES = 10
 ML10_HORIZON = 500
 
 
-def mixed_task_set(families: tuple[str, ...], seed: int = 0) -> mw_benchmarks.TaskSet:
+def mixed_task_set(families: tuple[str, ...], seed: int = 0) -> task_sets.TaskSet:
     """A TaskSet over `families` with Meta-World's seeded task vectors (goal hidden, as ML10)."""
-    vecs = mw_benchmarks.meta_world_rand_vecs(families, seed)
+    vecs = task_sets.meta_world_rand_vecs(families, seed)
     batches = [registry.make_tasks(name, v, goal_observable=False) for name, v in vecs.items()]
     tasks = jax.tree.map(lambda *xs: jnp.concatenate(xs), *batches)
-    return mw_benchmarks.TaskSet(f"mixed:{len(families)}", families, families, tasks, tasks)
+    return task_sets.TaskSet(f"mixed:{len(families)}", families, families, tasks, tasks)
 
 
-FAMILY_SETS = {"ML10": mw_benchmarks.ML10_TRAIN, "PAPER": mw_benchmarks.PAPER_TRAIN}
+FAMILY_SETS = {"ML10": task_sets.ML10_TRAIN, "PAPER": task_sets.PAPER_TRAIN}
 
 
 def ml10_size_families(spec: str) -> tuple[str, ...]:

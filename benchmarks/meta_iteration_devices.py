@@ -22,7 +22,7 @@ def main() -> None:
     os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} --xla_force_host_platform_device_count={args.devices}"
 
     import envs  # noqa: F401  (XLA CPU flags before JAX starts)
-    import envs.benchmarks
+    import envs.task_sets
     import jax
 
     from mjx_maml.maml import MAMLConfig, device_mesh, make_meta_learner
@@ -30,7 +30,7 @@ def main() -> None:
     config = MAMLConfig(meta_batch_size=10, episodes_per_task=4, horizon=150)
     mesh = device_mesh(args.devices)
     env = envs.VectorEnv(("reach-v3",), config.meta_batch_size // args.devices * config.episodes_per_task)
-    learner = make_meta_learner(config, env, envs.benchmarks.ml1("reach-v3", 0), mesh)
+    learner = make_meta_learner(config, env, envs.task_sets.ml1("reach-v3", 0), mesh)
     state = learner.init(jax.random.PRNGKey(0))
     start = time.perf_counter()
     meta_iteration = learner.meta_iteration.lower(state, state.rng).compile()

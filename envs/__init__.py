@@ -7,7 +7,7 @@
     state = jax.vmap(env.step)(state, actions)         # actions: (8, 4)
 
 Mixed families step together through `envs.VectorEnv`; Meta-World's benchmark task sets are in
-`envs.benchmarks`.
+`envs.task_sets`.
 """
 
 import importlib.metadata

@@ -61,7 +61,7 @@ class State:
 
 
 class TaskEnv(Protocol):
-    """What every task family provides (see `envs.base.SawyerEnv`)."""
+    """What every task family provides (see `envs.sawyer.SawyerEnv`)."""
 
     name: str
     observation_size: int

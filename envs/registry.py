@@ -9,7 +9,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from envs.base import SawyerEnv
+from envs.sawyer import SawyerEnv
 from envs.core import RAND_VEC_SIZE, Task
 from envs.tasks.basketball import BasketballV3
 from envs.tasks.button_press import ButtonPressV3

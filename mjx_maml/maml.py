@@ -51,7 +51,7 @@ def device_mesh(n_devices: int | None = None) -> Mesh:
 
 
 class TaskSet(Protocol):
-    """What the trainer needs from `envs.benchmarks.TaskSet`."""
+    """What the trainer needs from `envs.task_sets.TaskSet`."""
 
     train_families: tuple[str, ...]
 

@@ -1,6 +1,6 @@
 """Resolves a `--task-set` name to a TaskSet and the constructor of its batch env.
 
-Names are Meta-World benchmarks served by `envs.benchmarks.get(name, seed)` and stepped by
+Names are Meta-World benchmarks served by `envs.task_sets.get(name, seed)` and stepped by
 `envs.VectorEnv` ("ML1:reach-v3", "ML10", ...). Extra task sets (e.g. the tests' point mass) come
 from modules listed, comma separated, in the MJX_MAML_SUITES environment variable; each such
 module defines `SUITES: dict[str, Callable[[seed], Suite]]`.
@@ -36,18 +36,18 @@ def resolve(name: str, seed: int) -> Suite:
     """The Suite of task set `name` seeded with `seed`.
 
     Raises:
-      ValueError: if neither the extra suites nor `envs.benchmarks` know `name`.
+      ValueError: if neither the extra suites nor `envs.task_sets` know `name`.
     """
     extra = extra_suites()
     if name in extra:
         return extra[name](seed)
     try:
         import envs
-        import envs.benchmarks
+        import envs.task_sets
     except ImportError as err:
         raise ValueError(f"task set {name!r} needs the envs package, which failed to import: {err}") from err
     try:
-        task_set = envs.benchmarks.get(name, seed)
+        task_set = envs.task_sets.get(name, seed)
     except (KeyError, ValueError) as err:
         known = ", ".join(sorted(extra)) or "none"
         raise ValueError(

@@ -1,4 +1,4 @@
-"""A tiny pure-JAX stand-in for `envs.VectorEnv` / `envs.benchmarks` (tests only).
+"""A tiny pure-JAX stand-in for `envs.VectorEnv` / `envs.task_sets` (tests only).
 
 A point "hand" starts at HAND_INIT and moves by MAX_SPEED * clip(action[:3]) per step towards a
 hidden goal `rand_vec[3:6]`. Reward is 10 * a long-tail tolerance of the distance (1 within 5 cm,

@@ -11,7 +11,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import envs
-from envs import base, benchmarks, registry
+from envs import registry, sawyer, task_sets
 from tests.conftest import BATCH, stepping_params
 
 STEPS = 6
@@ -35,7 +35,7 @@ def _check_state(state, tasks, name: str) -> None:
     assert all(np.isfinite(np.asarray(leaf)).all() for leaf in jax.tree.leaves(state.data[0].data))
     assert ((reward >= 0) & (reward <= 10)).all()
     for hand in (obs[:, 0:3], obs[:, 18:21]):
-        assert (hand >= base.HAND_OBS_LOW - 1e-6).all() and (hand <= base.HAND_OBS_HIGH + 1e-6).all()
+        assert (hand >= sawyer.HAND_OBS_LOW - 1e-6).all() and (hand <= sawyer.HAND_OBS_HIGH + 1e-6).all()
     assert ((obs[:, 3] >= 0) & (obs[:, 3] <= 1)).all()
     assert np.all(obs[:, 11:18] == 0) and np.all(obs[:, 29:36] == 0)
     cls = registry.family_class(name)
@@ -135,7 +135,7 @@ def test_sampled_tasks_lie_in_metaworld_ranges(name):
 
 
 def test_task_set_sample_is_jittable_and_family_major():
-    task_set = benchmarks.ml1("push-v3", seed=0)
+    task_set = task_sets.ml1("push-v3", seed=0)
     tasks = jax.jit(lambda key: task_set.sample(key, "train", 10))(jax.random.PRNGKey(0))
     train = np.asarray(task_set.train_tasks.rand_vec)
     picked = np.asarray(tasks.rand_vec)
@@ -153,10 +153,10 @@ def test_task_set_sample_is_jittable_and_family_major():
         (lambda: envs.VectorEnv(("push-v3",), 0), "group_size must be >= 1; got 0"),
         (lambda: envs.VectorEnv((), 2), "at least one task family"),
         (lambda: envs.make_tasks("push-v3", np.zeros((2, 3)), True), r"shape \(n, 6\); got \(2, 3\)"),
-        (lambda: benchmarks.get("ML99"), "unknown task set 'ML99'; allowed: 'ML1:<task>'"),
-        (lambda: benchmarks.get("ML1:nope"), "unknown task 'nope'"),
-        (lambda: benchmarks.ml1("push-v3").sample(jax.random.PRNGKey(0), "train", 51), r"tasks_per_family must be in \[1, 50\]; got 51"),
-        (lambda: benchmarks.ml1("push-v3").sample(jax.random.PRNGKey(0), "val", 2), "split must be 'train' or 'test'; got 'val'"),
+        (lambda: task_sets.get("ML99"), "unknown task set 'ML99'; allowed: 'ML1:<task>'"),
+        (lambda: task_sets.get("ML1:nope"), "unknown task 'nope'"),
+        (lambda: task_sets.ml1("push-v3").sample(jax.random.PRNGKey(0), "train", 51), r"tasks_per_family must be in \[1, 50\]; got 51"),
+        (lambda: task_sets.ml1("push-v3").sample(jax.random.PRNGKey(0), "val", 2), "split must be 'train' or 'test'; got 'val'"),
     ],
 )
 def test_bad_inputs_raise_clear_errors(call, message):
@@ -183,6 +183,6 @@ def test_scipy_quaternion_convention(quat):
     from scipy.spatial.transform import Rotation
 
     matrix = Rotation.from_quat(quat).as_matrix()
-    ours = np.asarray(base.scipy_quat_from_matrix(jnp.asarray(matrix, jnp.float32)))
+    ours = np.asarray(sawyer.scipy_quat_from_matrix(jnp.asarray(matrix, jnp.float32)))
     theirs = Rotation.from_matrix(matrix).as_quat()
     np.testing.assert_allclose(ours, theirs, atol=2e-4)

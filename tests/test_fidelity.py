@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import envs
-from envs import benchmarks, registry
+from envs import registry, task_sets
 from envs.core import sanitize_action
 from tests.conftest import BATCH, stepping_params
 
@@ -119,7 +119,7 @@ def test_scripted_policy_succeeds_on_90_percent_of_20_tasks(get_family_env, name
 def test_ml1_task_vectors_equal_metaworld(name, seed):
     with np.load(DATA / "tasksets.npz") as sets:
         train, test = sets[f"ML1/{name}/seed{seed}/train"], sets[f"ML1/{name}/seed{seed}/test"]
-    task_set = benchmarks.ml1(name, seed)
+    task_set = task_sets.ml1(name, seed)
     k = len(registry.family_class(name).rand_low)
     np.testing.assert_allclose(np.asarray(task_set.train_tasks.rand_vec)[:, :k], train, atol=1e-7)
     np.testing.assert_allclose(np.asarray(task_set.test_tasks.rand_vec)[:, :k], test, atol=1e-7)
@@ -133,12 +133,12 @@ def test_ml10_task_vectors_equal_metaworld():
         vectors = {
             split: {name: sets[f"ML10/seed{seed}/{split}/{name}"] for name in recorded[split]} for split in ("train", "test")
         }
-    task_set = benchmarks.get("ML10", seed)
+    task_set = task_sets.get("ML10", seed)
     for split in ("train", "test"):
         assert list(task_set.families(split)) == recorded[split]
         tasks = task_set.tasks(split)
-        rand_vec = np.asarray(tasks.rand_vec).reshape(len(recorded[split]), benchmarks.N_GOALS, -1)
-        family = np.asarray(tasks.family).reshape(len(recorded[split]), benchmarks.N_GOALS)
+        rand_vec = np.asarray(tasks.rand_vec).reshape(len(recorded[split]), task_sets.N_GOALS, -1)
+        family = np.asarray(tasks.family).reshape(len(recorded[split]), task_sets.N_GOALS)
         for i, name in enumerate(recorded[split]):
             k = len(registry.family_class(name).rand_low)
             assert (family[i] == registry.family_index(name)).all()

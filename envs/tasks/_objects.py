@@ -1,7 +1,7 @@
 """The free cylinder that reach, push and pick-place share (spec 2.1-2.3): its MJCF and observation."""
 
 from envs import scene
-from envs.base import SawyerEnv, scipy_quat_from_matrix
+from envs.sawyer import SawyerEnv, scipy_quat_from_matrix
 
 # Free cylinder (r 2 cm, half-height 2 cm, 0.75 kg). `objGeom` (a cylinder) touches the table through a
 # plane-cylinder pair. MJX has no box-cylinder collision, and a box-mesh (prism) pair costs 4x a whole

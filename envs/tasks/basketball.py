@@ -11,7 +11,7 @@ retaining walls), so the hand and fingers have no pair with the hoop; its pole i
 import jax.numpy as jnp
 
 from envs import rewards, scene
-from envs.base import SawyerEnv
+from envs.sawyer import SawyerEnv
 
 OBJ_QPOS = 9  # start of the ball's free joint
 TARGET_RADIUS = 0.08

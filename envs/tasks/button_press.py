@@ -3,7 +3,7 @@
 import jax.numpy as jnp
 
 from envs import rewards, scene
-from envs.base import SawyerEnv
+from envs.sawyer import SawyerEnv
 
 BUTTON_QPOS = 9  # the button's slide (axis -y: q < 0 pushes it in, range [-0.06, 0])
 BUTTON_START = (0.0, -0.1935, 0.0)  # site `buttonStart` on `box`

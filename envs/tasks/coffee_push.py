@@ -7,7 +7,7 @@ qpos[9:16] (Meta-World: qpos[0:7]). The machine's button slide is left out (noth
 import jax.numpy as jnp
 
 from envs import rewards, scene
-from envs.base import SawyerEnv, scipy_quat_from_matrix
+from envs.sawyer import SawyerEnv, scipy_quat_from_matrix
 
 OBJ_QPOS = 9  # start of the mug's free joint
 MACHINE_OFFSET = (0.0, 0.22, 0.0)  # coffee machine body = goal + this

@@ -3,7 +3,7 @@
 import jax.numpy as jnp
 
 from envs import rewards, scene
-from envs.base import SawyerEnv
+from envs.sawyer import SawyerEnv
 from envs.tasks.door_open import DOOR_BODIES, DOOR_QPOS, DoorOpenV3
 
 TARGET_RADIUS = 0.05

@@ -4,7 +4,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from envs import rewards, scene
-from envs.base import SawyerEnv, scipy_quat_from_matrix
+from envs.sawyer import SawyerEnv, scipy_quat_from_matrix
 
 DOOR_QPOS = 9  # the door hinge (0 closed, opening is negative, range [-2, 0])
 

@@ -3,7 +3,7 @@
 import jax.numpy as jnp
 
 from envs import rewards, scene
-from envs.base import SawyerEnv
+from envs.sawyer import SawyerEnv
 
 DRAWER_QPOS = 9  # the drawer's slide along y (0 closed, -0.16 fully open)
 TARGET_RADIUS = 0.05  # the base class's; drawer-close's own 0.04 is unused by Meta-World

@@ -3,7 +3,7 @@
 import jax.numpy as jnp
 
 from envs import rewards, scene
-from envs.base import SawyerEnv
+from envs.sawyer import SawyerEnv
 
 HANDLE_QPOS = 9  # the handle's vertical slide
 

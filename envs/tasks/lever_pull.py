@@ -4,7 +4,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from envs import rewards, scene
-from envs.base import SawyerEnv, scipy_quat_from_matrix
+from envs.sawyer import SawyerEnv, scipy_quat_from_matrix
 
 LEVER_QPOS = 9  # the lever hinge (axis +x, range [0, 1.57]; lifting it up means q -> -pi/2)
 LEVER_RADIUS = 0.2

@@ -12,7 +12,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from envs import rewards, scene
-from envs.base import SawyerEnv, scipy_quat_from_matrix
+from envs.sawyer import SawyerEnv, scipy_quat_from_matrix
 
 PEG_QPOS = 9  # start of the peg's free joint
 TARGET_RADIUS = 0.07

@@ -9,7 +9,7 @@ the fingers touch the cube (success comes while the cube is still held, above th
 import jax.numpy as jnp
 
 from envs import rewards, scene
-from envs.base import SawyerEnv, scipy_quat_from_matrix
+from envs.sawyer import SawyerEnv, scipy_quat_from_matrix
 
 OBJ_QPOS = 9  # start of the cube's free joint
 TARGET_RADIUS = 0.05

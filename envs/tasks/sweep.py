@@ -3,7 +3,7 @@
 import jax.numpy as jnp
 
 from envs import rewards, scene
-from envs.base import SawyerEnv
+from envs.sawyer import SawyerEnv
 
 OBJ_QPOS = 9  # start of the cube's free joint
 GOAL_X, GOAL_Z = 0.5, 0.01

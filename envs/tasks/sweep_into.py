@@ -4,7 +4,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from envs import rewards, scene
-from envs.base import SawyerEnv, scipy_quat_from_matrix
+from envs.sawyer import SawyerEnv, scipy_quat_from_matrix
 
 OBJ_QPOS = 9  # start of the cube's free joint
 HOLE_CENTRE = (0.0, 0.84, 0.02)

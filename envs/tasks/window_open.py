@@ -3,7 +3,7 @@
 import jax.numpy as jnp
 
 from envs import rewards, scene
-from envs.base import SawyerEnv
+from envs.sawyer import SawyerEnv
 
 WINDOW_QPOS = 9  # the pane's slide along x (0 closed, range [0, 0.2])
 HANDLE_OPEN_START = (-0.04, -0.095, 0.0)  # site `handleOpenStart` on the pane
