@@ -88,7 +88,7 @@ class SteppingProgram:
                 vecs = ml1_task_vectors(name)
                 index = (b * g + np.arange(g)) % len(vecs)
                 fam_tasks.append(envs.make_tasks(name, vecs[index], goal_observable=False))
-            per_block.append(jax.tree.map(lambda *xs: jnp.concatenate(xs), *fam_tasks))
+            per_block.append(layout.concat_families(fam_tasks))
         return jax.tree.map(lambda *xs: jnp.stack(xs), *per_block)
 
     def actions(self) -> np.ndarray:

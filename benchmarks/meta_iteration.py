@@ -35,7 +35,7 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 
-from envs import registry, task_sets
+from envs import layout, registry, task_sets
 from mjx_maml import advantages, suites
 from mjx_maml.maml import MAMLConfig, make_meta_learner
 from mjx_maml.rollout import rollout
@@ -49,8 +49,7 @@ ML10_HORIZON = 500
 def mixed_task_set(families: tuple[str, ...], seed: int = 0) -> task_sets.TaskSet:
     """A TaskSet over `families` with Meta-World's seeded task vectors (goal hidden, as ML10)."""
     vecs = task_sets.meta_world_rand_vecs(families, seed)
-    batches = [registry.make_tasks(name, v, goal_observable=False) for name, v in vecs.items()]
-    tasks = jax.tree.map(lambda *xs: jnp.concatenate(xs), *batches)
+    tasks = layout.concat_families([registry.make_tasks(name, v, goal_observable=False) for name, v in vecs.items()])
     return task_sets.TaskSet(f"mixed:{len(families)}", families, families, tasks, tasks)
 
 

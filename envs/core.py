@@ -1,4 +1,5 @@
-"""The functional env API shared by every task: `Task`, `State`, and the single-family `TaskEnv` protocol.
+"""The functional env API shared by every task: `Task`, `State`, the single-family `TaskEnv` protocol
+and the `BatchEnv` protocol of a whole batch of envs.
 
 Follows Brax / MuJoCo Playground: an env is a pair of pure functions
 
@@ -71,6 +72,24 @@ class TaskEnv(Protocol):
     def reset(self, rng: jax.Array, task: Task) -> State: ...
 
     def step(self, state: State, action: jax.Array) -> State: ...
+
+
+class BatchEnv(Protocol):
+    """What a batch of envs provides to a trainer (`envs.VectorEnv`, or any env a task set makes).
+
+    `reset(rng, tasks)` and `step(state, actions)` act on `batch_size` envs at once, laid out as
+    `envs.layout` describes; the state exposes `obs` (batch_size, observation_size), `reward`
+    (batch_size,), `done` (batch_size,) and `info["success"]` (batch_size,).
+    """
+
+    observation_size: int
+    action_size: int
+    episode_length: int
+    batch_size: int
+
+    def reset(self, rng: jax.Array, tasks: Any) -> Any: ...
+
+    def step(self, state: Any, actions: jax.Array) -> Any: ...
 
 
 def sanitize_action(action: jax.Array) -> jax.Array:

@@ -10,6 +10,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from envs.sawyer import SawyerEnv
+from envs import layout
 from envs.core import RAND_VEC_SIZE, Task
 from envs.tasks.basketball import BasketballV3
 from envs.tasks.button_press import ButtonPressV3
@@ -118,4 +119,4 @@ def sample_tasks(rng: jax.Array, names: str | Sequence[str], n_per_family: int, 
         raise ValueError(f"n_per_family must be >= 1; got {n_per_family}")
     keys = jax.random.split(rng, len(names))
     batches = [make_tasks(name, _sample_family(key, check_name(name), n_per_family), goal_observable) for key, name in zip(keys, names)]
-    return jax.tree.map(lambda *xs: jnp.concatenate(xs), *batches)
+    return layout.concat_families(batches)

@@ -16,7 +16,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from envs import registry
+from envs import layout, registry
 from envs.core import Task
 
 N_GOALS = 50  # task variants per env class in every Meta-World benchmark
@@ -104,17 +104,12 @@ class TaskSet:
         if not 1 <= tasks_per_family <= N_GOALS:
             raise ValueError(f"tasks_per_family must be in [1, {N_GOALS}]; got {tasks_per_family}")
         keys = jax.random.split(rng, len(families))
-        picks = [
-            i * N_GOALS + jax.random.choice(key, N_GOALS, (tasks_per_family,), replace=False)
-            for i, key in enumerate(keys)
-        ]
-        index = jnp.concatenate(picks)
-        return jax.tree.map(lambda x: x[index], self.tasks(split))
+        index = jnp.stack([jax.random.choice(key, N_GOALS, (tasks_per_family,), replace=False) for key in keys])
+        return layout.pick_variants(self.tasks(split), len(families), index)
 
 
 def _task_batch(vecs: dict[str, np.ndarray], goal_observable: bool) -> Task:
-    batches = [registry.make_tasks(name, v, goal_observable) for name, v in vecs.items()]
-    return jax.tree.map(lambda *xs: jnp.concatenate(xs), *batches)
+    return layout.concat_families([registry.make_tasks(name, v, goal_observable) for name, v in vecs.items()])
 
 
 def ml1(name: str, seed: int = 0) -> TaskSet:

@@ -12,9 +12,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import jax
-import jax.numpy as jnp
 
-from envs import registry
+from envs import layout, registry
 from envs.core import ACTION_SIZE, EPISODE_LENGTH, OBS_SIZE, State, Task
 
 
@@ -44,19 +43,17 @@ class VectorEnv:
         self.envs = tuple(registry.make(n) for n in self.family_names)
 
     def _groups(self, tree):
-        g = self.group_size
-        return [jax.tree.map(lambda x, i=i: x[i * g : (i + 1) * g], tree) for i in range(len(self.envs))]
+        return layout.family_groups(tree, self.group_size)
 
     def _combine(self, family_states: tuple[State, ...]) -> State:
-        cat = lambda *xs: jnp.concatenate(xs)  # noqa: E731
-        pick = lambda key: cat(*[s.info[key] for s in family_states])  # noqa: E731
+        cat = lambda get: layout.concat_families([get(s) for s in family_states])  # noqa: E731
         return State(
             data=family_states,
-            obs=cat(*[s.obs for s in family_states]),
-            reward=cat(*[s.reward for s in family_states]),
-            done=cat(*[s.done for s in family_states]),
-            metrics=jax.tree.map(cat, *[s.metrics for s in family_states]),
-            info={"success": pick("success"), "truncation": pick("truncation"), "steps": pick("steps")},
+            obs=cat(lambda s: s.obs),
+            reward=cat(lambda s: s.reward),
+            done=cat(lambda s: s.done),
+            metrics=cat(lambda s: s.metrics),
+            info=cat(lambda s: {key: s.info[key] for key in ("success", "truncation", "steps")}),
         )
 
     def reset(self, rng: jax.Array, tasks: Task) -> State:

@@ -21,7 +21,8 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
-from mjx_maml.rollout import Trajectory, VectorEnv, rollout
+from envs.core import BatchEnv
+from mjx_maml.rollout import Trajectory, rollout
 
 # (params_i, opt_state_i, traj_i (E, T, ...), adv_i (E, T)) -> (params_i, opt_state_i), one task.
 Update = Callable[[Any, Any, Trajectory, jax.Array], tuple[Any, Any]]
@@ -64,8 +65,8 @@ def deterministic_summary(traj: Trajectory) -> tuple[jax.Array, jax.Array, jax.A
 
 
 def update_curve(
-    env: VectorEnv,
-    eval_env: VectorEnv,
+    env: BatchEnv,
+    eval_env: BatchEnv,
     apply_fn: Callable,
     update: Update,
     advantage_fn: AdvantageFn,

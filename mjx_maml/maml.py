@@ -33,9 +33,10 @@ import optax
 from flax import struct
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
+from envs.core import BatchEnv
 from mjx_maml import advantages, losses
 from mjx_maml.policy import GaussianMLP, action_log_prob
-from mjx_maml.rollout import Trajectory, VectorEnv, episode_stats, rollout
+from mjx_maml.rollout import Trajectory, episode_stats, rollout
 
 
 BATCH_AXIS = "batch"
@@ -168,7 +169,7 @@ def make_inner_sgd(config: MAMLConfig, policy: GaussianMLP, n_steps: int) -> Cal
     return update
 
 
-def make_meta_learner(config: MAMLConfig, env: VectorEnv, task_set: TaskSet, mesh: Mesh | None = None) -> MetaLearner:
+def make_meta_learner(config: MAMLConfig, env: BatchEnv, task_set: TaskSet, mesh: Mesh | None = None) -> MetaLearner:
     """Builds the trainer.
 
     Args:

@@ -2,30 +2,14 @@
 
 from __future__ import annotations
 
-from typing import Any, Callable, Protocol
+from typing import Any, Callable
 
 import jax
 import jax.numpy as jnp
 from flax import struct
 
+from envs.core import BatchEnv
 from mjx_maml.policy import gaussian_log_prob, sample_action
-
-
-class VectorEnv(Protocol):
-    """What the trainer needs from an env (`envs.VectorEnv` or the test point mass).
-
-    `reset(rng, tasks)` and `step(state, actions)` act on `batch_size` envs at once; the state
-    exposes `obs` (batch, observation_size), `reward` (batch,) and `info["success"]` (batch,).
-    """
-
-    observation_size: int
-    action_size: int
-    episode_length: int
-    batch_size: int
-
-    def reset(self, rng: jax.Array, tasks: Any) -> Any: ...
-
-    def step(self, state: Any, actions: jax.Array) -> Any: ...
 
 
 @struct.dataclass
@@ -48,7 +32,7 @@ class Trajectory:
 
 
 def rollout(
-    env: VectorEnv,
+    env: BatchEnv,
     apply_fn: Callable[[Any, jax.Array], tuple[jax.Array, jax.Array]],
     params: Any,
     tasks: Any,
