@@ -3,11 +3,16 @@
 A task module subclasses `SawyerEnv` and provides its scene (`scene_spec`), its task-vector ranges,
 where its objects go for a task vector (`layout`), what it observes of them (`object_pose`) and its
 reward (`reward`). Everything here is a pure function of arrays: `reset` and `step` jit and vmap.
+Tasks find their joints' entries of qpos / qvel by joint name (`qpos_address`, `dof_address`), never
+by position: the addresses are host ints looked up once per model, so the jitted code indexes with
+constants.
 """
 
 from __future__ import annotations
 
 import functools
+import json
+from collections.abc import Mapping
 from typing import ClassVar
 
 import jax
@@ -25,6 +30,22 @@ MOCAP_HIGH = np.array([0.5, 1.0, 0.5])
 HAND_OBS_LOW = np.array([-0.525, 0.348, -0.0525])
 HAND_OBS_HIGH = np.array([0.525, 1.025, 0.7])
 FRAME_SIZE = 18  # hand (3) + gripper (1) + object 1 pos/quat (7) + object 2 slots (7, zeros here)
+# The robot's joints (envs/assets/sawyer.xml): the arm, then the two finger slides.
+ARM_JOINTS = tuple(f"right_j{i}" for i in range(7))
+FINGER_JOINTS = ("r_close", "l_close")
+
+
+def recorded_qpos_address(ref: Mapping[str, np.ndarray], body: str) -> int:
+    """The first qpos entry of `body`'s joint in data recorded from Meta-World (its own qpos layout).
+
+    Args:
+      ref: a recording of scripts/record_metaworld_reference.py (its `meta` lists Meta-World's joints).
+      body: the body the joint moves (Meta-World leaves some joints unnamed; its bodies are named).
+    """
+    joints = [j for j in json.loads(str(ref["meta"]))["joints"] if j["body"] == body]
+    if len(joints) != 1:
+        raise ValueError(f"the recording has {len(joints)} joints on body {body!r}; expected 1")
+    return int(joints[0]["qposadr"])
 
 
 def scipy_quat_from_matrix(mat: jax.Array) -> jax.Array:
@@ -61,6 +82,7 @@ class SawyerEnv:
       hand_init_pos: (3,) settle target of the hand.
       min_object_goal_xy: Meta-World's rejection threshold between rand[0:2] and rand[3:5] (0: none).
       mocap_low: (3,) lower bound of the mocap target (Meta-World's hand_low; lever-pull lowers z).
+      episode_length: steps until `truncation` (Meta-World's max_path_length, 500).
     """
 
     name: ClassVar[str]
@@ -81,11 +103,37 @@ class SawyerEnv:
         self.mjx_model = mjx.put_model(self.mj_model)
         self.settled = scene.settle(self.mj_model, self.hand_init_pos)
         ids = self.mj_model
+        joints = [ids.joint(j) for j in range(ids.njnt)]
+        self._qpos_address = {j.name: int(j.qposadr[0]) for j in joints if j.name}
+        self._dof_address = {j.name: int(j.dofadr[0]) for j in joints if j.name}
+        self._robot_dofs = self._address_range(self._dof_address, ARM_JOINTS + FINGER_JOINTS)
         self._hand = ids.body("hand").id
         self._left_pad, self._right_pad = ids.body("leftpad").id, ids.body("rightpad").id
         self._left_claw, self._right_claw = ids.body("leftclaw").id, ids.body("rightclaw").id
         self._ee_sites = jnp.array([ids.site("rightEndEffector").id, ids.site("leftEndEffector").id])
         self._data0 = mjx.make_data(self.mjx_model)
+
+    # ----------------------------------------------------------------------------- joint addresses
+    def qpos_address(self, joint: str) -> int:
+        """The first qpos entry of joint `joint` (a free joint's 7 entries: pos (3) then quat (4))."""
+        return self._lookup(self._qpos_address, joint)
+
+    def dof_address(self, joint: str) -> int:
+        """The first qvel (dof) entry of joint `joint` (a free joint's 6: linear (3) then angular (3))."""
+        return self._lookup(self._dof_address, joint)
+
+    def _lookup(self, addresses: Mapping[str, int], joint: str) -> int:
+        if joint not in addresses:
+            raise ValueError(f"{self.name} has no joint {joint!r}; its named joints: {', '.join(addresses)}")
+        return addresses[joint]
+
+    def _address_range(self, addresses: Mapping[str, int], joints: tuple[str, ...]) -> slice:
+        """The slice of consecutive one-entry joints `joints`, in that order (a ValueError otherwise)."""
+        first = self._lookup(addresses, joints[0])
+        found = tuple(self._lookup(addresses, j) for j in joints)
+        if found != tuple(range(first, first + len(joints))):
+            raise ValueError(f"{self.name}: joints {', '.join(joints)} are not consecutive (addresses {found})")
+        return slice(first, first + len(joints))
 
     @staticmethod
     def object_goal_xy(rand_vec):
@@ -136,9 +184,11 @@ class SawyerEnv:
     # their name in the recorded Meta-World reference data (tests/data/metaworld/<task>.npz).
     reference_episode_keys: ClassVar[tuple[str, ...]] = ()
 
-    @staticmethod
-    def reference_live(ref: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        """`live_extra`'s entries computed from recorded reference data (qpos, ...); default none."""
+    def reference_live(self, ref: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """`live_extra`'s entries computed from recorded reference data (qpos, ...); default none.
+
+        The recorded qpos is in Meta-World's layout: find a joint there with `recorded_qpos_address`.
+        """
         return {}
 
     # ----------------------------------------------------------------------------- shared pipeline
@@ -194,7 +244,8 @@ class SawyerEnv:
             body_pos = body_pos.at[model.body(body).id].set(pos)
         mocap_pos = jnp.asarray(self.hand_init_pos, jnp.float32)[None]
         mocap_quat = jnp.asarray(scene.MOCAP_QUAT, jnp.float32)[None]
-        qvel = jnp.zeros(model.nv).at[:9].set(jnp.asarray(self.settled.qvel[:9]))  # arm + fingers
+        robot = self._robot_dofs  # the arm and fingers keep their settled velocity; objects start at rest
+        qvel = jnp.zeros(model.nv).at[robot].set(jnp.asarray(self.settled.qvel[robot]))
         data = self._data0.replace(qpos=qpos, qvel=qvel, mocap_pos=mocap_pos, mocap_quat=mocap_quat)
         # Positions only: the observation needs kinematics, and every step starts with a full forward pass.
         data = mjx.kinematics(self._model(body_pos), data)
@@ -232,7 +283,7 @@ class SawyerEnv:
         obs = self.clip_obs(obs, task.goal_observable)
         reward, success = self.reward(obs, action, self.live(data), episode)
         steps = state.info["steps"] + 1
-        truncation = (steps >= EPISODE_LENGTH).astype(jnp.float32)
+        truncation = (steps >= self.episode_length).astype(jnp.float32)
         info = {**state.info, "success": success, "truncation": truncation, "steps": steps, "prev_frame": frame}
         return State(
             data=data,

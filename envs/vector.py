@@ -14,7 +14,7 @@ from collections.abc import Sequence
 import jax
 
 from envs import layout, registry
-from envs.core import ACTION_SIZE, EPISODE_LENGTH, OBS_SIZE, State, Task
+from envs.core import ACTION_SIZE, OBS_SIZE, State, Task
 
 
 class VectorEnv:
@@ -28,7 +28,6 @@ class VectorEnv:
 
     observation_size = OBS_SIZE
     action_size = ACTION_SIZE
-    episode_length = EPISODE_LENGTH
 
     def __init__(self, family_names: Sequence[str], group_size: int) -> None:
         if isinstance(family_names, str):
@@ -41,6 +40,10 @@ class VectorEnv:
         self.group_size = group_size
         self.batch_size = len(self.family_names) * group_size
         self.envs = tuple(registry.make(n) for n in self.family_names)
+        lengths = {env.name: env.episode_length for env in self.envs}
+        if len(set(lengths.values())) != 1:
+            raise ValueError(f"the families of one VectorEnv must share an episode length; got {lengths}")
+        self.episode_length: int = self.envs[0].episode_length
 
     def _groups(self, tree):
         return layout.family_groups(tree, self.group_size)

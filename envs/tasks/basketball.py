@@ -13,7 +13,6 @@ import jax.numpy as jnp
 from envs import rewards, scene
 from envs.sawyer import SawyerEnv
 
-OBJ_QPOS = 9  # start of the ball's free joint
 TARGET_RADIUS = 0.08
 BALL_Z = 0.03  # Meta-World's init_config obj_init_pos z (the task vector's z is ignored)
 HOOP_OFFSET = (0.0, -0.083, 0.25)  # goal site (rim centre) = basket_goal + this
@@ -67,7 +66,8 @@ class BasketballV3(SawyerEnv):
 
     def layout(self, rand_vec, settled_qpos):
         obj_init = jnp.array([rand_vec[0], rand_vec[1], BALL_Z])
-        qpos = settled_qpos.at[OBJ_QPOS : OBJ_QPOS + 3].set(obj_init)
+        ball = self.qpos_address("objjoint")  # the ball's free joint
+        qpos = settled_qpos.at[ball : ball + 3].set(obj_init)
         basket = rand_vec[3:6]
         episode = {"target_pos": basket + jnp.array(HOOP_OFFSET), "obj_init_pos": obj_init}
         return qpos, {"basket_goal": basket}, episode

@@ -5,7 +5,6 @@ import jax.numpy as jnp
 from envs import rewards, scene
 from envs.sawyer import SawyerEnv
 
-BUTTON_QPOS = 9  # the button's slide (axis -y: q < 0 pushes it in, range [-0.06, 0])
 BUTTON_START = (0.0, -0.1935, 0.0)  # site `buttonStart` on `box`
 HOLE = (0.0, -0.1, 0.0)  # site `hole` on `box`
 
@@ -47,7 +46,7 @@ class ButtonPressV3(SawyerEnv):
         return scene.SceneSpec(name=self.name, bodies=bodies, pairs=scene.finger_pairs("button_cap"))
 
     def layout(self, rand_vec, settled_qpos):
-        qpos = settled_qpos.at[BUTTON_QPOS].set(0.0)
+        qpos = settled_qpos.at[self.qpos_address("btnbox_joint")].set(0.0)  # the slide: q < 0 pushes in
         episode = {"target_pos": rand_vec + jnp.array(HOLE), "obj_init_pos": rand_vec}
         return qpos, {"box": rand_vec}, episode
 

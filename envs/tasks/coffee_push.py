@@ -1,7 +1,7 @@
 """coffee-push-v3 (spec 2.18): push the mug across the table to the spot under the coffee machine's spout.
 
-Meta-World declares the mug before the robot; here the robot comes first, so the mug's free joint is
-qpos[9:16] (Meta-World: qpos[0:7]). The machine's button slide is left out (nothing touches it).
+Meta-World declares the mug before the robot; here the robot comes first, so the mug's free joint
+(`objjoint`) follows the robot's joints in qpos (Meta-World: qpos[0:7]). The machine's button slide is left out (nothing touches it).
 """
 
 import jax.numpy as jnp
@@ -9,7 +9,6 @@ import jax.numpy as jnp
 from envs import rewards, scene
 from envs.sawyer import SawyerEnv, scipy_quat_from_matrix
 
-OBJ_QPOS = 9  # start of the mug's free joint
 MACHINE_OFFSET = (0.0, 0.22, 0.0)  # coffee machine body = goal + this
 # The mug's orientation after Meta-World's reset settle (it falls 10 cm and turns about -3.4 deg in yaw;
 # measured on the real env, identical for every task). The reset keeps it, so it is placed the same here.
@@ -55,8 +54,9 @@ class CoffeePushV3(SawyerEnv):
 
     def layout(self, rand_vec, settled_qpos):
         obj_init, target = rand_vec[0:3], rand_vec[3:6]
-        qpos = settled_qpos.at[OBJ_QPOS : OBJ_QPOS + 3].set(obj_init)
-        qpos = qpos.at[OBJ_QPOS + 3 : OBJ_QPOS + 7].set(jnp.array(MUG_SETTLED_QUAT))
+        mug = self.qpos_address("objjoint")  # the mug's free joint
+        qpos = settled_qpos.at[mug : mug + 3].set(obj_init)
+        qpos = qpos.at[mug + 3 : mug + 7].set(jnp.array(MUG_SETTLED_QUAT))
         placed = {"coffee_machine": target + jnp.array(MACHINE_OFFSET)}
         return qpos, placed, {"target_pos": target, "obj_init_pos": obj_init}
 

@@ -4,7 +4,7 @@ import jax.numpy as jnp
 
 from envs import rewards, scene
 from envs.sawyer import SawyerEnv
-from envs.tasks.door_open import DOOR_BODIES, DOOR_QPOS, DoorOpenV3
+from envs.tasks.door_open import DOOR_BODIES, DoorOpenV3
 
 TARGET_RADIUS = 0.05
 
@@ -25,7 +25,7 @@ class DoorCloseV3(SawyerEnv):
         return scene.SceneSpec(name=self.name, bodies=DOOR_BODIES, pairs=pairs)
 
     def layout(self, rand_vec, settled_qpos):
-        qpos = settled_qpos.at[DOOR_QPOS].set(-1.5708)  # held open
+        qpos = settled_qpos.at[self.qpos_address("doorjoint")].set(-1.5708)  # held open
         episode = {"target_pos": rand_vec + jnp.array([0.2, -0.2, 0.0]), "obj_init_pos": rand_vec}
         return qpos, {"door": rand_vec}, episode
 

@@ -6,8 +6,6 @@ import numpy as np
 from envs import rewards, scene
 from envs.sawyer import SawyerEnv, scipy_quat_from_matrix
 
-DOOR_QPOS = 9  # the door hinge (0 closed, opening is negative, range [-2, 0])
-
 # The safe (`door`) is a fixture placed per task (its `body_pos`); its frame is visual (the hand stays in
 # front of it). The fingers touch the handle: the post (along y) and the two coaxial grip cylinders
 # (along x), as capsules of the same radius and straight length (MJX has no box-cylinder collision).
@@ -57,7 +55,7 @@ class DoorOpenV3(SawyerEnv):
         )
 
     def layout(self, rand_vec, settled_qpos):
-        qpos = settled_qpos.at[DOOR_QPOS].set(0.0)
+        qpos = settled_qpos.at[self.qpos_address("doorjoint")].set(0.0)  # closed
         episode = {"target_pos": rand_vec + jnp.array([-0.3, -0.45, 0.0]), "obj_init_pos": rand_vec}
         return qpos, {"door": rand_vec}, episode
 
@@ -66,7 +64,7 @@ class DoorOpenV3(SawyerEnv):
         return data.site_xpos[site], scipy_quat_from_matrix(data.site_xmat[site].reshape(3, 3))
 
     def reward(self, obs, action, live, episode):
-        theta = live["qpos"][DOOR_QPOS]
+        theta = live["qpos"][self.qpos_address("doorjoint")]  # the hinge: opening is negative
         grab = (jnp.clip(action[3], -1.0, 1.0) + 1.0) / 2.0
         hand, door = obs[0:3], obs[4:7] + jnp.array([-0.05, 0.0, 0.0])
         radius = jnp.linalg.norm(hand[:2] - door[:2])

@@ -5,7 +5,6 @@ import jax.numpy as jnp
 from envs import rewards, scene
 from envs.sawyer import SawyerEnv
 
-DRAWER_QPOS = 9  # the drawer's slide along y (0 closed, -0.16 fully open)
 TARGET_RADIUS = 0.05  # the base class's; drawer-close's own 0.04 is unused by Meta-World
 
 # The drawer case (`drawer`) is a fixture placed per task (its `body_pos`). The fingers touch the drawer's front
@@ -50,7 +49,8 @@ class DrawerCloseV3(DrawerEnv):
     name = "drawer-close-v3"
 
     def layout(self, rand_vec, settled_qpos):
-        qpos = settled_qpos.at[DRAWER_QPOS].set(-0.15)  # pulled out
+        # The drawer's slide along y: 0 closed, -0.16 fully open.
+        qpos = settled_qpos.at[self.qpos_address("goal_slidey")].set(-0.15)  # pulled out
         drawer_link = rand_vec + jnp.array([0.0, -0.01, 0.09])
         obj_init = drawer_link + jnp.array([0.0, -0.16 - 0.15, 0.05])  # the observed point at q = -0.15
         episode = {"target_pos": rand_vec + jnp.array([0.0, -0.16, 0.09]), "obj_init_pos": obj_init}

@@ -3,7 +3,7 @@
 import jax.numpy as jnp
 
 from envs import rewards
-from envs.tasks.drawer_close import DRAWER_QPOS, DrawerEnv
+from envs.tasks.drawer_close import DrawerEnv
 
 MAX_DIST = 0.2  # Meta-World's maxDist: the target is 0.2 in front of the closed handle point
 
@@ -12,7 +12,7 @@ class DrawerOpenV3(DrawerEnv):
     name = "drawer-open-v3"
 
     def layout(self, rand_vec, settled_qpos):
-        qpos = settled_qpos.at[DRAWER_QPOS].set(0.0)  # closed
+        qpos = settled_qpos.at[self.qpos_address("goal_slidey")].set(0.0)  # closed
         episode = {"target_pos": rand_vec + jnp.array([0.0, -0.16 - MAX_DIST, 0.09]), "obj_init_pos": rand_vec}
         return qpos, {"drawer": rand_vec}, episode
 

@@ -5,8 +5,6 @@ import jax.numpy as jnp
 from envs import rewards, scene
 from envs.sawyer import SawyerEnv
 
-HANDLE_QPOS = 9  # the handle's vertical slide
-
 # The housing (`box` -> `hdlprs`) is a fixture placed per task (its `body_pos`); the handle slides on it. The
 # grip cylinder (r 2.2 cm, half-length 7 cm along x) is a capsule of the same radius and straight length
 # for the fingers (MJX has no box-cylinder collision); the housing's hulls are visual (out of reach of
@@ -46,7 +44,7 @@ class HandlePullV3(SawyerEnv):
         )
 
     def layout(self, rand_vec, settled_qpos):
-        qpos = settled_qpos.at[HANDLE_QPOS].set(-0.1)  # handle fully down
+        qpos = settled_qpos.at[self.qpos_address("handle_slide")].set(-0.1)  # handle fully down
         goal_pull = jnp.asarray(self.mj_model.site("goalPull").pos)
         episode = {"target_pos": rand_vec + goal_pull, "obj_init_pos": rand_vec}  # obj_init is the box
         return qpos, {"box": rand_vec}, episode

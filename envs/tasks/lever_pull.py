@@ -6,7 +6,6 @@ import numpy as np
 from envs import rewards, scene
 from envs.sawyer import SawyerEnv, scipy_quat_from_matrix
 
-LEVER_QPOS = 9  # the lever hinge (axis +x, range [0, 1.57]; lifting it up means q -> -pi/2)
 LEVER_RADIUS = 0.2
 
 # The lever base (`lever`) is a fixture placed per task (its `body_pos`); the base is visual. In Meta-World
@@ -49,7 +48,7 @@ class LeverPullV3(SawyerEnv):
         return scene.SceneSpec(name=self.name, bodies=LEVER_BODIES, pairs=pairs)
 
     def layout(self, rand_vec, settled_qpos):
-        qpos = settled_qpos.at[LEVER_QPOS].set(0.0)
+        qpos = settled_qpos.at[self.qpos_address("LeverAxis")].set(0.0)
         episode = {
             "target_pos": rand_vec + jnp.array([0.12, 0.0, 0.25 + LEVER_RADIUS]),
             "obj_init_pos": rand_vec,
@@ -69,5 +68,6 @@ class LeverPullV3(SawyerEnv):
             jnp.linalg.norm((episode["init_tcp"] + offset - lever_init) * scale),
         )
         in_place = rewards.tolerance(jnp.linalg.norm(lever - target), (0.0, 0.04), jnp.linalg.norm(lever_init - target))
-        lever_error = jnp.abs(-live["qpos"][LEVER_QPOS] - np.pi / 2.0)
+        # The hinge (axis +x, range [0, 1.57]): lifting the lever up means q -> -pi/2.
+        lever_error = jnp.abs(-live["qpos"][self.qpos_address("LeverAxis")] - np.pi / 2.0)
         return 10.0 * rewards.hamacher_product(ready, in_place), (lever_error <= np.pi / 24.0).astype(jnp.float32)

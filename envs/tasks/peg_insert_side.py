@@ -12,9 +12,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from envs import rewards, scene
-from envs.sawyer import SawyerEnv, scipy_quat_from_matrix
+from envs.sawyer import SawyerEnv, recorded_qpos_address, scipy_quat_from_matrix
 
-PEG_QPOS = 9  # start of the peg's free joint
 TARGET_RADIUS = 0.07
 GOAL_OFFSET = (0.03, 0.0, 0.13)  # target = box + this (the hole, 3 cm inside the mouth)
 HEAD_LOCAL = np.array([-0.1, 0.0, 0.0])  # site pegHead in the peg frame
@@ -74,10 +73,11 @@ class PegInsertSideV3(SawyerEnv):
 
     def layout(self, rand_vec, settled_qpos):
         peg, box = rand_vec[0:3], rand_vec[3:6]
-        qpos = settled_qpos.at[PEG_QPOS : PEG_QPOS + 3].set(peg)  # orientation kept (the settled one)
+        joint = self.qpos_address("pegjoint")  # the peg's free joint
+        qpos = settled_qpos.at[joint : joint + 3].set(peg)  # orientation kept (the settled one)
         # Meta-World reads pegHead before moving the peg: the settled default pose, the same for every task.
         settled = self.settled.qpos
-        head_init = settled[PEG_QPOS : PEG_QPOS + 3] + _quat_rotate(settled[PEG_QPOS + 3 : PEG_QPOS + 7], HEAD_LOCAL)
+        head_init = settled[joint : joint + 3] + _quat_rotate(settled[joint + 3 : joint + 7], HEAD_LOCAL)
         episode = {
             "target_pos": box + jnp.array(GOAL_OFFSET),
             "obj_init_pos": peg,
@@ -92,10 +92,9 @@ class PegInsertSideV3(SawyerEnv):
     def live_extra(self, data):
         return {"peg_head": data.site_xpos[self.mj_model.site("pegHead").id]}
 
-    @staticmethod
-    def reference_live(ref):
-        qpos = ref["qpos"]
-        pos, quat = qpos[..., PEG_QPOS : PEG_QPOS + 3], qpos[..., PEG_QPOS + 3 : PEG_QPOS + 7]
+    def reference_live(self, ref):
+        qpos, joint = ref["qpos"], recorded_qpos_address(ref, "peg")
+        pos, quat = qpos[..., joint : joint + 3], qpos[..., joint + 3 : joint + 7]
         quat = quat / np.linalg.norm(quat, axis=-1, keepdims=True)
         return {"peg_head": pos + _quat_rotate(quat, np.broadcast_to(HEAD_LOCAL, pos.shape))}
 

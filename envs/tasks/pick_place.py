@@ -5,8 +5,6 @@ import jax.numpy as jnp
 from envs import rewards
 from envs.tasks import _objects
 
-OBJ_QPOS = 9  # start of the cylinder's free joint
-
 
 class PickPlaceV3(_objects.CylinderEnv):
     name = "pick-place-v3"
@@ -17,7 +15,8 @@ class PickPlaceV3(_objects.CylinderEnv):
 
     def layout(self, rand_vec, settled_qpos):
         obj_init = rand_vec[0:3]  # z exactly 0.02 (the cylinder then sinks ~0.6 mm)
-        qpos = settled_qpos.at[OBJ_QPOS : OBJ_QPOS + 3].set(obj_init)
+        cylinder = self.qpos_address("objjoint")
+        qpos = settled_qpos.at[cylinder : cylinder + 3].set(obj_init)
         return qpos, {}, {"target_pos": rand_vec[3:6], "obj_init_pos": obj_init}
 
     def reward(self, obs, action, live, episode):

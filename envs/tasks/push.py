@@ -5,8 +5,6 @@ import jax.numpy as jnp
 from envs import rewards
 from envs.tasks import _objects
 
-OBJ_QPOS = 9  # start of the cylinder's free joint
-
 
 class PushV3(_objects.CylinderEnv):
     name = "push-v3"
@@ -16,10 +14,11 @@ class PushV3(_objects.CylinderEnv):
     goal_high = (0.1, 0.9, 0.02)
 
     def layout(self, rand_vec, settled_qpos):
-        z_rest = settled_qpos[OBJ_QPOS + 2]  # the cylinder sinks ~0.6 mm into the table while settling
+        cylinder = self.qpos_address("objjoint")
+        z_rest = settled_qpos[cylinder + 2]  # the cylinder sinks ~0.6 mm into the table while settling
         obj_init = jnp.array([rand_vec[0], rand_vec[1], z_rest])
         target = jnp.array([rand_vec[3], rand_vec[4], z_rest])
-        qpos = settled_qpos.at[OBJ_QPOS : OBJ_QPOS + 3].set(obj_init)
+        qpos = settled_qpos.at[cylinder : cylinder + 3].set(obj_init)
         return qpos, {}, {"target_pos": target, "obj_init_pos": obj_init}
 
     def reward(self, obs, action, live, episode):

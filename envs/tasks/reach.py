@@ -5,8 +5,6 @@ import jax.numpy as jnp
 from envs import rewards
 from envs.tasks import _objects
 
-OBJ_QPOS = slice(9, 16)  # the distractor cylinder's free joint
-
 
 class ReachV3(_objects.CylinderEnv):
     name = "reach-v3"
@@ -17,7 +15,8 @@ class ReachV3(_objects.CylinderEnv):
 
     def layout(self, rand_vec, settled_qpos):
         obj = rand_vec[0:3]
-        qpos = settled_qpos.at[OBJ_QPOS.start : OBJ_QPOS.start + 3].set(obj)
+        cylinder = self.qpos_address("objjoint")  # the distractor cylinder
+        qpos = settled_qpos.at[cylinder : cylinder + 3].set(obj)
         return qpos, {}, {"target_pos": rand_vec[3:6], "obj_init_pos": obj}
 
     def reward(self, obs, action, live, episode):

@@ -11,7 +11,6 @@ import jax.numpy as jnp
 from envs import rewards, scene
 from envs.sawyer import SawyerEnv, scipy_quat_from_matrix
 
-OBJ_QPOS = 9  # start of the cube's free joint
 TARGET_RADIUS = 0.05
 GOAL_HEIGHT = 0.3  # the goal site above the shelf body: shelf = task goal - (0, 0, 0.3)
 
@@ -51,8 +50,9 @@ class ShelfPlaceV3(SawyerEnv):
 
     def layout(self, rand_vec, settled_qpos):
         # The task vector's cube z is ignored: the cube keeps its settled height (and orientation).
-        obj_init = jnp.array([rand_vec[0], rand_vec[1], settled_qpos[OBJ_QPOS + 2]])
-        qpos = settled_qpos.at[OBJ_QPOS : OBJ_QPOS + 3].set(obj_init)
+        cube = self.qpos_address("objjoint")
+        obj_init = jnp.array([rand_vec[0], rand_vec[1], settled_qpos[cube + 2]])
+        qpos = settled_qpos.at[cube : cube + 3].set(obj_init)
         target = rand_vec[3:6]
         shelf = target - jnp.array([0.0, 0.0, GOAL_HEIGHT])
         return qpos, {"shelf": shelf}, {"target_pos": target, "obj_init_pos": obj_init}

@@ -5,7 +5,6 @@ import jax.numpy as jnp
 from envs import rewards, scene
 from envs.sawyer import SawyerEnv
 
-OBJ_QPOS = 9  # start of the cube's free joint
 GOAL_X, GOAL_Z = 0.5, 0.01
 
 # The cube's body origin is its bottom face (Meta-World observes that point): the box sits at z +0.02.
@@ -32,7 +31,8 @@ class SweepV3(SawyerEnv):
 
     def layout(self, rand_vec, settled_qpos):
         obj_init = rand_vec  # bottom face at z 0.02: the cube drops 2 cm at the start, as in Meta-World
-        qpos = settled_qpos.at[OBJ_QPOS : OBJ_QPOS + 3].set(obj_init)
+        cube = self.qpos_address("objjoint")
+        qpos = settled_qpos.at[cube : cube + 3].set(obj_init)
         target = jnp.array([GOAL_X, rand_vec[1], GOAL_Z])
         return qpos, {}, {"target_pos": target, "obj_init_pos": obj_init}
 

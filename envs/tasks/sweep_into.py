@@ -6,7 +6,6 @@ import numpy as np
 from envs import rewards, scene
 from envs.sawyer import SawyerEnv, scipy_quat_from_matrix
 
-OBJ_QPOS = 9  # start of the cube's free joint
 HOLE_CENTRE = (0.0, 0.84, 0.02)
 
 CUBE_BODY = """
@@ -45,9 +44,10 @@ class SweepIntoV3(SawyerEnv):
 
     def layout(self, rand_vec, settled_qpos):
         # The cube settles from its MJCF pose (z 0.02, inside the 5 cm slab) up onto the surface.
-        z_rest = settled_qpos[OBJ_QPOS + 2]
+        cube = self.qpos_address("objjoint")
+        z_rest = settled_qpos[cube + 2]
         obj_init = jnp.array([rand_vec[0], rand_vec[1], z_rest])
-        qpos = settled_qpos.at[OBJ_QPOS : OBJ_QPOS + 3].set(obj_init)
+        qpos = settled_qpos.at[cube : cube + 3].set(obj_init)
         return qpos, {}, {"target_pos": jnp.array(HOLE_CENTRE), "obj_init_pos": obj_init}
 
     def object_pose(self, data):

@@ -5,7 +5,6 @@ import jax.numpy as jnp
 from envs import rewards, scene
 from envs.sawyer import SawyerEnv
 
-WINDOW_QPOS = 9  # the pane's slide along x (0 closed, range [0, 0.2])
 HANDLE_OPEN_START = (-0.04, -0.095, 0.0)  # site `handleOpenStart` on the pane
 TARGET_RADIUS = 0.05
 
@@ -55,7 +54,7 @@ class WindowOpenV3(SawyerEnv):
         return scene.SceneSpec(name=self.name, bodies=WINDOW_BODIES, pairs=(("hand_box", "window_handle"),))
 
     def layout(self, rand_vec, settled_qpos):
-        qpos = settled_qpos.at[WINDOW_QPOS].set(0.0)
+        qpos = settled_qpos.at[self.qpos_address("window_slide")].set(0.0)  # closed
         episode = {"target_pos": rand_vec + jnp.array([0.2, 0.0, 0.0]), "obj_init_pos": rand_vec}
         return qpos, {"window": rand_vec}, episode
 
