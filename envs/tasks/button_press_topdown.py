@@ -4,8 +4,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from envs import rewards, scene
+from envs.objects.button import BUTTON_BODY, BUTTON_START, HOLE
 from envs.sawyer import SawyerEnv
-from envs.tasks.button_press import BUTTON_BODY, BUTTON_START, HOLE
 
 BOX_QUAT = (0.707388, -0.706825, 0.0, 0.0)  # Meta-World's euler="-1.57 0 0": the button faces up
 

@@ -1,7 +1,8 @@
 """coffee-push-v3 (spec 2.18): push the mug across the table to the spot under the coffee machine's spout.
 
 Meta-World declares the mug before the robot; here the robot comes first, so the mug's free joint
-(`objjoint`) follows the robot's joints in qpos (Meta-World: qpos[0:7]). The machine's button slide is left out (nothing touches it).
+(`objjoint`) follows the robot's joints in qpos (Meta-World: qpos[0:7]). The machine's button slide is
+left out (nothing touches it).
 """
 
 import jax.numpy as jnp

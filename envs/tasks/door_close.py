@@ -3,16 +3,13 @@
 import jax.numpy as jnp
 
 from envs import rewards, scene
-from envs.sawyer import SawyerEnv
-from envs.tasks.door_open import DOOR_BODIES, DoorOpenV3
+from envs.objects.door import DOOR_BODIES, DoorEnv
 
 TARGET_RADIUS = 0.05
 
 
-class DoorCloseV3(SawyerEnv):
+class DoorCloseV3(DoorEnv):
     name = "door-close-v3"
-    rand_low = (0.0, 0.85, 0.15)
-    rand_high = (0.1, 0.95, 0.15)
     goal_low = (0.2, 0.65, 0.1499)
     goal_high = (0.3, 0.75, 0.1501)
     hand_init_pos = (-0.5, 0.6, 0.2)
@@ -28,8 +25,6 @@ class DoorCloseV3(SawyerEnv):
         qpos = settled_qpos.at[self.qpos_address("doorjoint")].set(-1.5708)  # held open
         episode = {"target_pos": rand_vec + jnp.array([0.2, -0.2, 0.0]), "obj_init_pos": rand_vec}
         return qpos, {"door": rand_vec}, episode
-
-    object_pose = DoorOpenV3.object_pose
 
     def reward(self, obs, action, live, episode):
         obj, tcp, target = obs[4:7], live["tcp"], episode["target_pos"]

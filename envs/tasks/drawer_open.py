@@ -3,7 +3,7 @@
 import jax.numpy as jnp
 
 from envs import rewards
-from envs.tasks.drawer_close import DrawerEnv
+from envs.objects.drawer import DrawerEnv
 
 MAX_DIST = 0.2  # Meta-World's maxDist: the target is 0.2 in front of the closed handle point
 

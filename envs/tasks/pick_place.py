@@ -3,10 +3,10 @@
 import jax.numpy as jnp
 
 from envs import rewards
-from envs.tasks import _objects
+from envs.objects.cylinder import CylinderEnv
 
 
-class PickPlaceV3(_objects.CylinderEnv):
+class PickPlaceV3(CylinderEnv):
     name = "pick-place-v3"
     rand_low = (-0.1, 0.6, 0.02, -0.1, 0.8, 0.05)
     rand_high = (0.1, 0.7, 0.02, 0.1, 0.9, 0.3)

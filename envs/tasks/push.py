@@ -3,10 +3,10 @@
 import jax.numpy as jnp
 
 from envs import rewards
-from envs.tasks import _objects
+from envs.objects.cylinder import CylinderEnv
 
 
-class PushV3(_objects.CylinderEnv):
+class PushV3(CylinderEnv):
     name = "push-v3"
     rand_low = (-0.1, 0.6, 0.02, -0.1, 0.8, 0.01)
     rand_high = (0.1, 0.7, 0.02, 0.1, 0.9, 0.02)
