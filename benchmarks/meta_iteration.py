@@ -35,6 +35,7 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 
+import envs
 from envs import layout, registry, task_sets
 from mjx_maml import advantages, suites
 from mjx_maml.maml import MAMLConfig, make_meta_learner
@@ -61,10 +62,10 @@ def ml10_size_families(spec: str) -> tuple[str, ...]:
     (the first N of `envs.TASK_NAMES`); N must divide ML10's 20 tasks."""
     if spec in FAMILY_SETS:
         families = FAMILY_SETS[spec]
-    elif spec.isdigit() and 1 <= int(spec) <= len(registry.TASK_NAMES):
-        families = registry.TASK_NAMES[: int(spec)]
+    elif spec.isdigit() and 1 <= int(spec) <= len(envs.TASK_NAMES):
+        families = envs.TASK_NAMES[: int(spec)]
     else:
-        raise ValueError(f"--families must be one of {', '.join(FAMILY_SETS)} or a count in [1, {len(registry.TASK_NAMES)}]; got {spec!r}")
+        raise ValueError(f"--families must be one of {', '.join(FAMILY_SETS)} or a count in [1, {len(envs.TASK_NAMES)}]; got {spec!r}")
     if ML10_TASKS % len(families):
         raise ValueError(f"--families: {len(families)} families do not divide ML10's {ML10_TASKS} tasks")
     return tuple(registry.check_name(f) for f in families)

@@ -7,7 +7,8 @@
     state = jax.vmap(env.step)(state, actions)         # actions: (8, 4)
 
 Mixed families step together through `envs.VectorEnv`; Meta-World's benchmark task sets are in
-`envs.task_sets`.
+`envs.task_sets`. New task families register with `@envs.register`, new task sets with
+`envs.register_task_set`.
 """
 
 import importlib.metadata
@@ -45,8 +46,13 @@ def _configure_xla_cpu() -> None:
 _configure_xla_cpu()
 
 from envs.core import EPISODE_LENGTH, OBS_SIZE, ACTION_SIZE, State, Task  # noqa: E402
-from envs.registry import TASK_NAMES, make, make_tasks, sample_tasks  # noqa: E402
+from envs.registry import make, make_tasks, register, sample_tasks, task_names  # noqa: E402
 from envs.vector import VectorEnv  # noqa: E402
+from envs import tasks  # noqa: E402, F401  (registers the built-in families, in TASK_NAMES order)
+from envs.task_sets import register_task_set  # noqa: E402
+
+# The 18 built-in Meta-World families, bound at import; `task_names()` also lists families registered later.
+TASK_NAMES: tuple[str, ...] = task_names()
 
 __all__ = [
     "ACTION_SIZE",
@@ -58,5 +64,8 @@ __all__ = [
     "VectorEnv",
     "make",
     "make_tasks",
+    "register",
+    "register_task_set",
     "sample_tasks",
+    "task_names",
 ]

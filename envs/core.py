@@ -28,7 +28,7 @@ class Task:
     """One Meta-World task variant, as arrays (a batch of tasks is the same tree with a leading axis).
 
     Attributes:
-      family: () int32, index of the task family in `envs.registry.TASK_NAMES`.
+      family: () int32, index of the task family in `envs.task_names()` (registration order).
       rand_vec: (6,) float32, Meta-World's `_last_rand_vec` (object/goal positions, metres), zero padded.
       goal_observable: () bool, True shows the goal in obs[36:39] (MT benchmarks), False zeros it (ML).
     """

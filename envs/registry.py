@@ -1,51 +1,91 @@
-"""Task-family registry: names, construction, and batched task sampling."""
+"""Task-family registry: registration, names, construction, and batched task sampling.
+
+Every task family is a `SawyerEnv` subclass registered with `register` (a class decorator): the built-in
+Meta-World families register themselves when `envs` imports `envs.tasks`; a task outside the package
+registers the same way from its own module (examples/battery_removal.py). A family's index in
+`task_names()` (registration order) is its `Task.family`.
+"""
 
 from __future__ import annotations
 
 import functools
 from collections.abc import Sequence
+from typing import TypeVar
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from envs.sawyer import SawyerEnv
 from envs import layout
 from envs.core import RAND_VEC_SIZE, Task
-from envs.tasks.basketball import BasketballV3
-from envs.tasks.button_press import ButtonPressV3
-from envs.tasks.button_press_topdown import ButtonPressTopdownV3
-from envs.tasks.coffee_push import CoffeePushV3
-from envs.tasks.door_close import DoorCloseV3
-from envs.tasks.door_open import DoorOpenV3
-from envs.tasks.drawer_close import DrawerCloseV3
-from envs.tasks.drawer_open import DrawerOpenV3
-from envs.tasks.handle_pull import HandlePullV3
-from envs.tasks.lever_pull import LeverPullV3
-from envs.tasks.peg_insert_side import PegInsertSideV3
-from envs.tasks.pick_place import PickPlaceV3
-from envs.tasks.push import PushV3
-from envs.tasks.reach import ReachV3
-from envs.tasks.shelf_place import ShelfPlaceV3
-from envs.tasks.sweep import SweepV3
-from envs.tasks.sweep_into import SweepIntoV3
-from envs.tasks.window_open import WindowOpenV3
+from envs.sawyer import SawyerEnv
 
-_FAMILIES: dict[str, type[SawyerEnv]] = {
-    cls.name: cls for cls in (
-        ReachV3, PushV3, SweepIntoV3, HandlePullV3, DrawerCloseV3,
-        PickPlaceV3, DoorOpenV3, DrawerOpenV3, ButtonPressV3, WindowOpenV3,
-        SweepV3, CoffeePushV3, ButtonPressTopdownV3, LeverPullV3,
-        DoorCloseV3, PegInsertSideV3, BasketballV3, ShelfPlaceV3,
-    )
-}
-TASK_NAMES: tuple[str, ...] = tuple(_FAMILIES)
+_FAMILIES: dict[str, type[SawyerEnv]] = {}
+_TASK_METHODS = ("scene_spec", "layout", "object_pose", "reward")  # what every task must define
+E = TypeVar("E", bound=type[SawyerEnv])
+
+
+def _check_bounds(cls: type, low_name: str, high_name: str, lengths: range) -> None:
+    """`cls.<low_name>` and `cls.<high_name>`: equal-length finite sequences, length in `lengths`, low <= high."""
+    try:
+        low = np.asarray(getattr(cls, low_name), np.float64)
+        high = np.asarray(getattr(cls, high_name), np.float64)
+    except AttributeError as err:
+        raise ValueError(f"task class {cls.__qualname__} must set {low_name} and {high_name}") from err
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"task class {cls.__qualname__}: {low_name} and {high_name} must be sequences of numbers ({err})") from err
+    allowed = f"{lengths.start}" if len(lengths) == 1 else f"{lengths.start} to {lengths.stop - 1}"
+    if low.ndim != 1 or low.shape != high.shape or len(low) not in lengths:
+        raise ValueError(
+            f"task class {cls.__qualname__}: {low_name} and {high_name} must have the same length, {allowed}; "
+            f"got {low.shape} and {high.shape}"
+        )
+    if not (np.isfinite(low).all() and np.isfinite(high).all() and (low <= high).all()):
+        raise ValueError(f"task class {cls.__qualname__}: need finite {low_name} <= {high_name}; got {tuple(low.tolist())} and {tuple(high.tolist())}")
+
+
+def register(cls: E) -> E:
+    """Registers a task family under `cls.name`; returns `cls`, so it serves as a class decorator.
+
+        @envs.register
+        class BatteryRemovalV0(envs.sawyer.SawyerEnv):
+            name = "battery-removal-v0"
+            ...
+
+    Registration only validates the class (no model is built until `envs.make(name)`).
+
+    Raises:
+      ValueError: naming the problem, if `cls` is not a SawyerEnv subclass, has no `name`, leaves one of
+        scene_spec / layout / object_pose / reward undefined, has task-vector bounds (rand_low,
+        rand_high) of unequal length or longer than 6, goal bounds (goal_low, goal_high) not of length 3,
+        bounds with low > high, or if a family of that name is registered already.
+    """
+    if not (isinstance(cls, type) and issubclass(cls, SawyerEnv)):
+        raise ValueError(f"envs.register takes a SawyerEnv subclass; got {cls!r}")
+    name = getattr(cls, "name", None)
+    if not isinstance(name, str) or not name or name != name.strip():
+        raise ValueError(f"task class {cls.__qualname__} needs a `name` (a non-empty string without surrounding spaces); got {name!r}")
+    missing = [m for m in _TASK_METHODS if getattr(cls, m) is getattr(SawyerEnv, m)]
+    if missing:
+        raise ValueError(f"task class {cls.__qualname__} ({name!r}) must define {', '.join(missing)}")
+    _check_bounds(cls, "rand_low", "rand_high", range(1, RAND_VEC_SIZE + 1))
+    _check_bounds(cls, "goal_low", "goal_high", range(3, 4))
+    if name in _FAMILIES:
+        other = _FAMILIES[name]
+        raise ValueError(f"task family {name!r} is already registered (by {other.__module__}.{other.__qualname__})")
+    _FAMILIES[name] = cls
+    return cls
+
+
+def task_names() -> tuple[str, ...]:
+    """Every registered task family: the built-in Meta-World families first, then others in registration order."""
+    return tuple(_FAMILIES)
 
 
 def check_name(name: str) -> str:
-    """Returns `name` if it is a known task family, else raises a ValueError listing the known ones."""
+    """Returns `name` if it is a registered task family, else raises a ValueError listing the known ones."""
     if name not in _FAMILIES:
-        raise ValueError(f"unknown task {name!r}; known tasks: {', '.join(TASK_NAMES)}")
+        raise ValueError(f"unknown task {name!r}; known tasks: {', '.join(_FAMILIES)}")
     return name
 
 
@@ -61,7 +101,8 @@ def make(name: str) -> SawyerEnv:
 
 
 def family_index(name: str) -> int:
-    return TASK_NAMES.index(check_name(name))
+    """The family's `Task.family`: its index in `task_names()`."""
+    return task_names().index(check_name(name))
 
 
 def _rand_bounds(name: str) -> tuple[np.ndarray, np.ndarray]:

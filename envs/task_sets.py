@@ -1,23 +1,32 @@
-"""Meta-World's benchmark task sets (ML1, MT1, ML10, MT10, PAPER) with its own seeded task vectors.
+"""Task sets by name: Meta-World's benchmarks (ML1, MT1, ML10, MT10, PAPER) and any registered set.
+
+`get(name, seed)` builds a task set; `register_task_set(name, factory)` adds one (an exact name such as
+"test:pointmass", or a pattern such as "ML1:<task>" covering every "ML1:..." name), and `describe()`
+lists them. A task set provides `TaskSetLike`: its train/test families, their task variants, jittable
+meta-batch sampling and `make_env(families, group_size)`, the batch env that steps them.
 
 Meta-World builds a benchmark's tasks on the host with NumPy's legacy global RNG (spec section 1.9):
 seed it, then for each env, in benchmark order, call `reset()` 50 times and keep each `_last_rand_vec`.
 Every `reset()` runs `reset_model()` twice, and each run draws one vector plus any rejection redraws,
 keeping the last. `meta_world_rand_vecs` replays exactly those draws, so the same seed gives the same
-task vectors as Meta-World; `TaskSet.sample` then draws meta-batches from them inside `jit`.
+task vectors as Meta-World (for any registered family: its own ranges); `TaskSet.sample` then draws
+meta-batches from them inside `jit`.
 """
 
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+import re
+from collections.abc import Callable, Sequence
+from typing import Any, Protocol, runtime_checkable
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 from envs import layout, registry
-from envs.core import Task
+from envs.core import BatchEnv, Task
+from envs.vector import VectorEnv
 
 N_GOALS = 50  # task variants per env class in every Meta-World benchmark
 RESET_MODEL_CALLS_PER_RESET = 2
@@ -69,6 +78,29 @@ def meta_world_rand_vecs(names: Sequence[str], seed: int | None) -> dict[str, np
     return out
 
 
+@runtime_checkable
+class TaskSetLike(Protocol):
+    """What a task set provides to a trainer (`TaskSet`, or any object a registered factory returns).
+
+    Attributes:
+      train_families, test_families: family names, in the order of the task batches' families.
+      train_tasks, test_tasks: the variants of each family, family-major (`envs.layout`).
+    """
+
+    train_families: tuple[str, ...]
+    test_families: tuple[str, ...]
+    train_tasks: Any
+    test_tasks: Any
+
+    def sample(self, rng: jax.Array, split: str, tasks_per_family: int) -> Any:
+        """`tasks_per_family` variants of every family of `split` ("train" or "test"), family-major; jittable."""
+        ...
+
+    def make_env(self, family_names: Sequence[str], group_size: int) -> BatchEnv:
+        """The batch env of `group_size` consecutive envs per family of `family_names`."""
+        ...
+
+
 @dataclasses.dataclass(frozen=True)
 class TaskSet:
     """A benchmark: train/test families and their task variants (family-major Task batches).
@@ -77,6 +109,7 @@ class TaskSet:
       name: e.g. "ML1:push-v3".
       train_families, test_families: family names in benchmark order.
       train_tasks, test_tasks: Task batches of N_GOALS tasks per family, family-major.
+      make_env: `(family_names, group_size) -> BatchEnv` stepping these tasks (default `envs.VectorEnv`).
     """
 
     name: str
@@ -84,6 +117,7 @@ class TaskSet:
     test_families: tuple[str, ...]
     train_tasks: Task
     test_tasks: Task
+    make_env: Callable[[Sequence[str], int], BatchEnv] = VectorEnv
 
     def families(self, split: str) -> tuple[str, ...]:
         if split not in ("train", "test"):
@@ -130,6 +164,9 @@ def mt1(name: str, seed: int = 0) -> TaskSet:
 def _multi(
     label: str, train: Sequence[str], test: Sequence[str], seed: int, test_seed: int, goal_observable: bool
 ) -> TaskSet:
+    missing = [n for n in (*train, *test) if n not in registry.task_names()]
+    if missing:
+        raise ValueError(f"task set {label!r} needs task families not implemented yet: {', '.join(missing)}")
     train_vecs = meta_world_rand_vecs(train, seed)
     test_vecs = meta_world_rand_vecs(test, test_seed) if test else train_vecs
     return TaskSet(
@@ -138,32 +175,109 @@ def _multi(
     )
 
 
-def get(name: str, seed: int = 0) -> TaskSet:
-    """A task set by name: "ML1:<task>", "MT1:<task>", "ML10", "MT10", "PAPER".
+# ML10 seeds both splits alike, as Meta-World does (its families are disjoint); PAPER's test families
+# include two train families, whose test goals must be new, so its test split uses seed + 1 as ML1 does.
+def ml10(seed: int = 0) -> TaskSet:
+    """ML10: meta-train on 10 families, meta-test on 5 others, 50 goals each, goal hidden."""
+    return _multi("ML10", ML10_TRAIN, ML10_TEST, seed, seed, False)
 
-    Raises a ValueError naming the allowed values for an unknown set, and one naming the missing
-    task families for a set whose families are not all implemented yet.
+
+def mt10(seed: int = 0) -> TaskSet:
+    """MT10: 10 families, 50 goals each, goal observable (the train tasks serve as the test split)."""
+    return _multi("MT10", MT10, (), seed, seed, True)
+
+
+def paper(seed: int = 0) -> TaskSet:
+    """PAPER: meta-train on 10 families; meta-test on push, handle-pull (new goals), drawer-close, sweep-into."""
+    return _multi("PAPER", PAPER_TRAIN, PAPER_TEST, seed, seed + 1, False)
+
+
+# ----------------------------------------------------------------------------- the task-set registry
+@dataclasses.dataclass(frozen=True)
+class _Registered:
+    factory: Callable[..., TaskSetLike]  # factory(seed), or factory(arg, seed) for a pattern
+    description: str
+    pattern: bool
+
+
+_TASK_SETS: dict[str, _Registered] = {}
+_PATTERN = re.compile(r"^([^\s:<>]+):<([A-Za-z_]+)>$")  # "PREFIX:<arg>"
+_NAME = re.compile(r"^[^\s<>]+$")
+
+
+def _pattern_of(name: str) -> str | None:
+    """The registered pattern "PREFIX:<arg>" that covers `name` ("PREFIX:something"), if any."""
+    prefix, colon, arg = name.partition(":")
+    if not (colon and arg):
+        return None
+    return next((key for key, entry in _TASK_SETS.items() if entry.pattern and key.partition(":")[0] == prefix), None)
+
+
+def register_task_set(name: str, factory: Callable[..., TaskSetLike], description: str | None = None) -> None:
+    """Makes `get(name, seed)` build a task set with `factory`.
+
+    Args:
+      name: an exact name ("PAPER", "test:pointmass"), built by `factory(seed)`; or a pattern
+        "PREFIX:<arg>" ("ML1:<task>"), which covers every name "PREFIX:<something>", built by
+        `factory(something, seed)`.
+      factory: returns a `TaskSetLike` (e.g. a `TaskSet`; any object with its families, tasks,
+        `sample` and `make_env`).
+      description: one line for `describe()` (default: the first line of the factory's docstring).
+
+    Raises:
+      ValueError: if `name` is malformed, already registered, or an exact name a registered pattern
+        covers (or a pattern covering a registered name), or `factory` is not callable.
     """
-    kind, _, task = name.partition(":")
-    if kind == "ML1" and task:
-        return ml1(task, seed)
-    if kind == "MT1" and task:
-        return mt1(task, seed)
-    # (train, test, test seed, goal observable). ML10 seeds both splits alike, as Meta-World does (its
-    # families are disjoint); PAPER's test families include two train families, whose test goals must be
-    # new, so its test split uses seed + 1 as ML1 does.
-    multi = {
-        "ML10": (ML10_TRAIN, ML10_TEST, seed, False),
-        "MT10": (MT10, (), seed, True),
-        "PAPER": (PAPER_TRAIN, PAPER_TEST, seed + 1, False),
-    }
-    if name in multi:
-        train, test, test_seed, observable = multi[name]
-        missing = [n for n in (*train, *test) if n not in registry.TASK_NAMES]
-        if missing:
-            raise ValueError(f"task set {name!r} needs task families not implemented yet: {', '.join(missing)}")
-        return _multi(name, train, test, seed, test_seed, observable)
-    raise ValueError(
-        f"unknown task set {name!r}; allowed: 'ML1:<task>', 'MT1:<task>' (task in {', '.join(registry.TASK_NAMES)}), "
-        f"{', '.join(multi)}"
+    pattern = isinstance(name, str) and _PATTERN.match(name) is not None
+    if not isinstance(name, str) or not (pattern or _NAME.match(name)):
+        raise ValueError(f"task set name must be a name without spaces or a pattern 'PREFIX:<arg>'; got {name!r}")
+    if not callable(factory):
+        raise ValueError(f"the factory of task set {name!r} must be callable; got {factory!r}")
+    if name in _TASK_SETS:
+        raise ValueError(f"task set {name!r} is already registered")
+    prefix = name.partition(":")[0]
+    clash = _pattern_of(name) if not pattern else next(
+        (key for key in _TASK_SETS if key.partition(":")[0] == prefix and key.partition(":")[2]), None
     )
+    if clash:
+        raise ValueError(f"task set {name!r} overlaps the registered {clash!r}")
+    if description is None:
+        description = ((factory.__doc__ or "").strip().splitlines() or [""])[0]
+    _TASK_SETS[name] = _Registered(factory, description, pattern)
+
+
+def describe() -> list[tuple[str, str]]:
+    """(name or pattern, one-line description) of every registered task set, in registration order."""
+    return [(name, entry.description) for name, entry in _TASK_SETS.items()]
+
+
+def get(name: str, seed: int = 0) -> TaskSetLike:
+    """The task set registered as `name` (or covered by a registered pattern), built with `seed`.
+
+    Built in: "ML1:<task>", "MT1:<task>" (<task> any registered family), "ML10", "MT10", "PAPER".
+
+    Raises:
+      ValueError: naming the allowed names for an unknown set, the known families for an unknown
+        <task>, and the missing families for a set whose families are not all implemented yet.
+      TypeError: if the registered factory returns no `TaskSetLike`.
+    """
+    if name in _TASK_SETS:
+        entry, args = _TASK_SETS[name], (seed,)
+    elif (pattern := _pattern_of(name)) is not None:
+        entry, args = _TASK_SETS[pattern], (name.partition(":")[2], seed)
+    else:
+        raise ValueError(
+            f"unknown task set {name!r}; allowed: {', '.join(repr(n) for n in _TASK_SETS)} "
+            f"(<task> in {', '.join(registry.task_names())})"
+        )
+    task_set = entry.factory(*args)
+    if not isinstance(task_set, TaskSetLike):
+        raise TypeError(f"the factory of task set {name!r} returned {type(task_set).__name__}, not a task set (TaskSetLike)")
+    return task_set
+
+
+register_task_set("ML1:<task>", ml1)
+register_task_set("MT1:<task>", mt1)
+register_task_set("ML10", ml10)
+register_task_set("MT10", mt10)
+register_task_set("PAPER", paper)

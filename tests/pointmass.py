@@ -1,12 +1,13 @@
-"""A tiny pure-JAX stand-in for `envs.VectorEnv` / `envs.task_sets` (tests only).
+"""A tiny pure-JAX stand-in for `envs.VectorEnv` / `envs.task_sets` (tests only): a task set that is not MJX.
 
 A point "hand" starts at HAND_INIT and moves by MAX_SPEED * clip(action[:3]) per step towards a
 hidden goal `rand_vec[3:6]`. Reward is 10 * a long-tail tolerance of the distance (1 within 5 cm,
 0.1 at 30 cm beyond), success is distance < 5 cm. Observations are 39-d: hand position in [0:3],
 the goal in [36:39] only when goal_observable, zeros elsewhere (Meta-World's layout).
 
-`SUITES` registers the task sets "test:pointmass" (one family) and "test:pointmass2" (two families
-with different goal regions) with `mjx_maml.suites` when this module is named in MJX_MAML_SUITES.
+Importing this module registers the task sets "test:pointmass" (one family) and "test:pointmass2" (two
+families with different goal regions) with `envs.register_task_set`: `envs.task_sets.get(name, seed)`
+then returns a `PointMassTaskSet`, whose `make_env` builds the `PointMassVectorEnv`.
 """
 
 from __future__ import annotations
@@ -18,7 +19,8 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
-from mjx_maml.suites import Suite
+import envs
+from envs import layout
 
 OBS_SIZE, ACTION_SIZE, EPISODE_LENGTH = 39, 4, 500
 HAND_INIT = (0.0, 0.6, 0.2)
@@ -99,8 +101,10 @@ class PointMassTaskSet:
         pool = {"train": self.train_tasks, "test": self.test_tasks}[split]
         n_families = pool.family.shape[0] // TASKS_PER_FAMILY
         idx = jax.random.randint(rng, (n_families, tasks_per_family), 0, TASKS_PER_FAMILY)
-        idx = (idx + TASKS_PER_FAMILY * jnp.arange(n_families)[:, None]).reshape(-1)
-        return jax.tree.map(lambda x: x[idx], pool)
+        return layout.pick_variants(pool, n_families, idx)
+
+    def make_env(self, family_names, group_size: int) -> PointMassVectorEnv:
+        return PointMassVectorEnv(tuple(family_names), group_size)
 
 
 def make_tasks(families: tuple[str, ...], seed: int) -> Task:
@@ -114,12 +118,12 @@ def make_tasks(families: tuple[str, ...], seed: int) -> Task:
     return Task(jnp.asarray(family), jnp.asarray(rand_vec), jnp.zeros((n,), bool))
 
 
-def make_suite(families: tuple[str, ...], seed: int) -> Suite:
-    task_set = PointMassTaskSet(families, families, make_tasks(families, seed), make_tasks(families, seed + 1))
-    return Suite(task_set=task_set, make_env=PointMassVectorEnv)
+def make_task_set(families: tuple[str, ...], seed: int) -> PointMassTaskSet:
+    """Train goals drawn with `seed`, test goals with seed + 1."""
+    return PointMassTaskSet(families, families, make_tasks(families, seed), make_tasks(families, seed + 1))
 
 
-SUITES = {
-    "test:pointmass": lambda seed: make_suite(("reach",), seed),
-    "test:pointmass2": lambda seed: make_suite(("reach", "reach-left"), seed),
-}
+envs.register_task_set("test:pointmass", lambda seed: make_task_set(("reach",), seed), "tests: a point mass reaching 50 goals")
+envs.register_task_set(
+    "test:pointmass2", lambda seed: make_task_set(("reach", "reach-left"), seed), "tests: a point mass, two goal regions"
+)

@@ -31,14 +31,15 @@ def main() -> None:
     if args.num_processes > 1:
         jax.distributed.initialize(args.coordinator, args.num_processes, args.process_id)
 
+    import envs.task_sets
     from mjx_maml.maml import MAMLConfig, device_mesh, make_meta_learner
     from tests import pointmass
 
     config = MAMLConfig(meta_batch_size=4, episodes_per_task=2, horizon=12, hidden_sizes=(16,))
     mesh = device_mesh(args.devices or None)
     n_devices = mesh.devices.size
-    suite = pointmass.SUITES[args.task_set](0)
-    families = suite.task_set.train_families
+    task_set = envs.task_sets.get(args.task_set, 0)
+    families = task_set.train_families
     seen_batches = []
 
     class RecordingEnv(pointmass.PointMassVectorEnv):
@@ -47,7 +48,7 @@ def main() -> None:
             return super().reset(rng, tasks)
 
     env = RecordingEnv(families, config.meta_batch_size // n_devices * config.episodes_per_task)
-    learner = make_meta_learner(config, env, suite.task_set, mesh)
+    learner = make_meta_learner(config, env, task_set, mesh)
     state = learner.init(jax.random.PRNGKey(0))
     state, metrics = learner.meta_iteration(state, jax.random.PRNGKey(1))
     params = jax.tree.leaves(state.params)

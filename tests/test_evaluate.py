@@ -171,10 +171,10 @@ def test_metaworld_counted_episodes_and_moving_average():
 
 
 def tiny_setup(n_per_family=2, episodes=2, horizon=8):
-    suite = pointmass.make_suite(("reach", "reach-left"), 0)
-    families = suite.task_set.test_families
-    env, eval_env = suite.make_env(families, n_per_family * episodes), suite.make_env(families, n_per_family)
-    tasks = suite.task_set.sample(jax.random.PRNGKey(0), "test", n_per_family)
+    task_set = pointmass.make_task_set(("reach", "reach-left"), 0)
+    families = task_set.test_families
+    env, eval_env = task_set.make_env(families, n_per_family * episodes), task_set.make_env(families, n_per_family)
+    tasks = task_set.sample(jax.random.PRNGKey(0), "test", n_per_family)
     policy = GaussianMLP(env.action_size, (8,))
     params = policy.init(jax.random.PRNGKey(1), jnp.zeros((env.observation_size,)))
     n = 2 * n_per_family

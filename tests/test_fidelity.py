@@ -3,6 +3,9 @@
 `tests/data/metaworld/` was written by `scripts/record_metaworld_reference.py` in a separate venv with
 the real Meta-World (it cannot share this venv's mujoco). The scripted-policy test uses
 `metaworld.policies`, the pure-numpy expert policies that import with any mujoco.
+
+The tests run over every registered family; one without recorded data (a task that is not Meta-World's)
+is skipped with the reason.
 """
 
 from __future__ import annotations
@@ -44,8 +47,20 @@ POLICIES = {
 
 
 def reference(name: str) -> dict[str, np.ndarray]:
-    with np.load(DATA / f"{name}.npz") as data:
+    """The family's recorded Meta-World data; skips the test for a family that has none."""
+    path = DATA / f"{name}.npz"
+    if not path.exists():
+        pytest.skip(f"{name}: no recorded Meta-World data ({path.relative_to(DATA.parents[2])} does not exist)")
+    with np.load(path) as data:
         return dict(data)
+
+
+def recorded_task_vectors(key: str) -> np.ndarray:
+    """Meta-World's task vectors under `key` in tasksets.npz; skips the test where none were recorded."""
+    with np.load(DATA / "tasksets.npz") as sets:
+        if key not in sets:
+            pytest.skip(f"no Meta-World task vectors recorded under {key!r} in tasksets.npz")
+        return sets[key]
 
 
 def _episode_constants(ref: dict[str, np.ndarray], env) -> dict[str, np.ndarray]:
@@ -54,7 +69,7 @@ def _episode_constants(ref: dict[str, np.ndarray], env) -> dict[str, np.ndarray]
     return {k: ref[k] for k in names}
 
 
-@pytest.mark.parametrize("name", envs.TASK_NAMES)
+@pytest.mark.parametrize("name", envs.task_names())
 def test_reward_and_success_match_recorded_metaworld(name):
     """Same inputs (clipped obs, action, live tcp/pads/qpos, episode constants) -> same reward/success."""
     ref, env = reference(name), envs.make(name)
@@ -71,7 +86,7 @@ def test_reward_and_success_match_recorded_metaworld(name):
     np.testing.assert_array_equal(np.asarray(success), ref["success"])
 
 
-@pytest.mark.parametrize("name", envs.TASK_NAMES)
+@pytest.mark.parametrize("name", envs.task_names())
 def test_reset_places_objects_and_goal_like_metaworld(name):
     ref, env = reference(name), envs.make(name)
     tasks = envs.make_tasks(name, ref["rand_vec"], goal_observable=True)
@@ -95,11 +110,13 @@ def test_hand_follows_recorded_metaworld_trajectory():
         np.testing.assert_allclose(np.asarray(state.obs[:, 0:3]), ref["obs"][:, t, 0:3], atol=2e-3)
 
 
-@pytest.mark.parametrize("name", stepping_params(envs.TASK_NAMES))
+@pytest.mark.parametrize("name", stepping_params(envs.task_names()))
 def test_scripted_policy_succeeds_on_90_percent_of_20_tasks(get_family_env, name):
     """Meta-World's expert (goal observable) on 20 sampled variants; real Meta-World: see scripted_success.json."""
     import metaworld.policies
 
+    if name not in POLICIES:
+        pytest.skip(f"{name}: no Meta-World scripted policy")
     policy = getattr(metaworld.policies, POLICIES[name])()
     fam = get_family_env(name)
     state = fam.reset(jax.random.PRNGKey(1), envs.sample_tasks(jax.random.PRNGKey(0), name, BATCH, goal_observable=True))
@@ -114,11 +131,10 @@ def test_scripted_policy_succeeds_on_90_percent_of_20_tasks(get_family_env, name
     assert succeeded.mean() >= 0.9, f"{name}: {succeeded.mean():.0%} (real Meta-World: {real['tasks'][name]['success_rate']:.0%})"
 
 
-@pytest.mark.parametrize("name", envs.TASK_NAMES)
+@pytest.mark.parametrize("name", envs.task_names())
 @pytest.mark.parametrize("seed", [0, 42])
 def test_ml1_task_vectors_equal_metaworld(name, seed):
-    with np.load(DATA / "tasksets.npz") as sets:
-        train, test = sets[f"ML1/{name}/seed{seed}/train"], sets[f"ML1/{name}/seed{seed}/test"]
+    train, test = (recorded_task_vectors(f"ML1/{name}/seed{seed}/{split}") for split in ("train", "test"))
     task_set = task_sets.ml1(name, seed)
     k = len(registry.family_class(name).rand_low)
     np.testing.assert_allclose(np.asarray(task_set.train_tasks.rand_vec)[:, :k], train, atol=1e-7)

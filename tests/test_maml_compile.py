@@ -8,6 +8,7 @@ import jax
 import numpy as np
 import pytest
 
+import envs.task_sets
 from mjx_maml.maml import MAMLConfig, make_meta_learner
 from tests import pointmass
 
@@ -26,10 +27,10 @@ class CountingEnv(pointmass.PointMassVectorEnv):
 
 
 def build(task_set_name="test:pointmass", config=CONFIG):
-    suite = pointmass.SUITES[task_set_name](0)
-    families = suite.task_set.train_families
+    task_set = envs.task_sets.get(task_set_name, 0)
+    families = task_set.train_families
     env = CountingEnv(families, config.meta_batch_size * config.episodes_per_task)
-    return env, make_meta_learner(config, env, suite.task_set)
+    return env, make_meta_learner(config, env, task_set)
 
 
 def primitive_names(jaxpr) -> set[str]:
@@ -86,11 +87,11 @@ def test_mixed_family_batch_reports_each_family():
 
 
 def test_env_batch_must_match_config():
-    suite = pointmass.SUITES["test:pointmass"](0)
-    wrong = pointmass.PointMassVectorEnv(suite.task_set.train_families, CONFIG.meta_batch_size)
+    task_set = envs.task_sets.get("test:pointmass", 0)
+    wrong = pointmass.PointMassVectorEnv(task_set.train_families, CONFIG.meta_batch_size)
     with pytest.raises(ValueError, match="batch_size"):
-        make_meta_learner(CONFIG, wrong, suite.task_set)
+        make_meta_learner(CONFIG, wrong, task_set)
     long = dataclasses.replace(CONFIG, horizon=501)
-    env = pointmass.PointMassVectorEnv(suite.task_set.train_families, 6)
+    env = pointmass.PointMassVectorEnv(task_set.train_families, 6)
     with pytest.raises(ValueError, match="horizon 501"):
-        make_meta_learner(long, env, suite.task_set)
+        make_meta_learner(long, env, task_set)

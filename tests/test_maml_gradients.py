@@ -10,11 +10,12 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+import envs.task_sets
 from mjx_maml import advantages, losses
 from mjx_maml.maml import MAMLConfig, make_meta_learner
 from mjx_maml.policy import gaussian_log_prob
 from mjx_maml.rollout import rollout
-from tests import pointmass
+from tests import pointmass  # noqa: F401  (registers the task set "test:pointmass")
 
 sg = jax.lax.stop_gradient
 
@@ -25,9 +26,9 @@ CONFIG = MAMLConfig(
 
 
 def learner_for(estimator: str):
-    suite = pointmass.SUITES["test:pointmass"](0)
-    env = suite.make_env(suite.task_set.train_families, 4)
-    return suite, env, make_meta_learner(dataclasses.replace(CONFIG, estimator=estimator), env, suite.task_set)
+    task_set = envs.task_sets.get("test:pointmass", 0)
+    env = task_set.make_env(task_set.train_families, 4)
+    return task_set, env, make_meta_learner(dataclasses.replace(CONFIG, estimator=estimator), env, task_set)
 
 
 def cast(dtype):
@@ -37,10 +38,10 @@ def cast(dtype):
 @functools.cache
 def frozen_data():
     """theta0 (float64) and pre-/post-adaptation data rolled out with theta0 and phi_lvc(theta0)."""
-    suite, env, learner = learner_for("lvc")
+    task_set, env, learner = learner_for("lvc")
     f32, f64 = cast(jnp.float32), cast(jnp.float64)
     theta = f64(learner.init(jax.random.PRNGKey(3)).params)
-    tasks = suite.task_set.sample(jax.random.PRNGKey(4), "train", 2)
+    tasks = task_set.sample(jax.random.PRNGKey(4), "train", 2)
     env_tasks = jax.tree.map(lambda x: jnp.repeat(x, 2, axis=0), tasks)
     per_task = lambda p: jax.tree.map(lambda x: jnp.broadcast_to(x, (2,) + x.shape), p)
 

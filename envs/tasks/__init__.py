@@ -1,1 +1,26 @@
-"""One module per Meta-World v3 task family."""
+"""The built-in task families: one module per Meta-World v3 family, each registering itself with `envs.register`.
+
+Importing this package (as `import envs` does) registers them in this order, which is `envs.TASK_NAMES` and
+so each family's `Task.family` index.
+"""
+
+from envs.tasks import (  # noqa: F401  (registration order = envs.TASK_NAMES)
+    reach,
+    push,
+    sweep_into,
+    handle_pull,
+    drawer_close,
+    pick_place,
+    door_open,
+    drawer_open,
+    button_press,
+    window_open,
+    sweep,
+    coffee_push,
+    button_press_topdown,
+    lever_pull,
+    door_close,
+    peg_insert_side,
+    basketball,
+    shelf_place,
+)

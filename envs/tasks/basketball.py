@@ -12,6 +12,7 @@ import jax.numpy as jnp
 
 from envs import rewards, scene
 from envs.sawyer import SawyerEnv
+from envs.registry import register
 
 TARGET_RADIUS = 0.08
 BALL_Z = 0.03  # Meta-World's init_config obj_init_pos z (the task vector's z is ignored)
@@ -51,6 +52,7 @@ BASKETBALL_BODIES = WALLS + f"""
 HOOP_GEOMS = ("backboard", "rim_front", "rim_back", "rim_left", "rim_right")
 
 
+@register
 class BasketballV3(SawyerEnv):
     name = "basketball-v3"
     rand_low = (-0.1, 0.6, 0.0299, -0.1, 0.85, 0.0)

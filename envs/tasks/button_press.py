@@ -5,8 +5,10 @@ import jax.numpy as jnp
 from envs import rewards, scene
 from envs.objects.button import BUTTON_BODY, BUTTON_START, HOLE
 from envs.sawyer import SawyerEnv
+from envs.registry import register
 
 
+@register
 class ButtonPressV3(SawyerEnv):
     name = "button-press-v3"
     rand_low = (-0.1, 0.85, 0.115)

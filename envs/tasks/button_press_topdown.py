@@ -6,6 +6,7 @@ import numpy as np
 from envs import rewards, scene
 from envs.objects.button import BUTTON_BODY, BUTTON_START, HOLE
 from envs.sawyer import SawyerEnv
+from envs.registry import register
 
 BOX_QUAT = (0.707388, -0.706825, 0.0, 0.0)  # Meta-World's euler="-1.57 0 0": the button faces up
 
@@ -24,6 +25,7 @@ HOLE_OFFSET = _rotate(np.array(BOX_QUAT), HOLE)  # world offset of site `hole` f
 START_OFFSET = _rotate(np.array(BOX_QUAT), BUTTON_START)
 
 
+@register
 class ButtonPressTopdownV3(SawyerEnv):
     name = "button-press-topdown-v3"
     rand_low = (-0.1, 0.8, 0.115)

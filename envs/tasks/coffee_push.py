@@ -9,6 +9,7 @@ import jax.numpy as jnp
 
 from envs import rewards, scene
 from envs.sawyer import SawyerEnv, scipy_quat_from_matrix
+from envs.registry import register
 
 MACHINE_OFFSET = (0.0, 0.22, 0.0)  # coffee machine body = goal + this
 # The mug's orientation after Meta-World's reset settle (it falls 10 cm and turns about -3.4 deg in yaw;
@@ -40,6 +41,7 @@ MUG_BODIES = """
 """
 
 
+@register
 class CoffeePushV3(SawyerEnv):
     name = "coffee-push-v3"
     rand_low = (-0.1, 0.55, -0.001, -0.05, 0.7, -0.001)

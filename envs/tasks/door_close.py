@@ -4,10 +4,12 @@ import jax.numpy as jnp
 
 from envs import rewards, scene
 from envs.objects.door import DOOR_BODIES, DoorEnv
+from envs.registry import register
 
 TARGET_RADIUS = 0.05
 
 
+@register
 class DoorCloseV3(DoorEnv):
     name = "door-close-v3"
     goal_low = (0.2, 0.65, 0.1499)

@@ -5,8 +5,10 @@ import numpy as np
 
 from envs import rewards, scene
 from envs.objects.door import DOOR_BODIES, DoorEnv
+from envs.registry import register
 
 
+@register
 class DoorOpenV3(DoorEnv):
     name = "door-open-v3"
     goal_low = (-0.3, 0.4, 0.1499)

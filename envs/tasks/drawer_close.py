@@ -4,10 +4,12 @@ import jax.numpy as jnp
 
 from envs import rewards
 from envs.objects.drawer import DrawerEnv
+from envs.registry import register
 
 TARGET_RADIUS = 0.05  # the base class's; drawer-close's own 0.04 is unused by Meta-World
 
 
+@register
 class DrawerCloseV3(DrawerEnv):
     name = "drawer-close-v3"
 

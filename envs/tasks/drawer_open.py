@@ -4,10 +4,12 @@ import jax.numpy as jnp
 
 from envs import rewards
 from envs.objects.drawer import DrawerEnv
+from envs.registry import register
 
 MAX_DIST = 0.2  # Meta-World's maxDist: the target is 0.2 in front of the closed handle point
 
 
+@register
 class DrawerOpenV3(DrawerEnv):
     name = "drawer-open-v3"
 

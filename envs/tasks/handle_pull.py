@@ -4,6 +4,7 @@ import jax.numpy as jnp
 
 from envs import rewards, scene
 from envs.sawyer import SawyerEnv
+from envs.registry import register
 
 # The housing (`box` -> `hdlprs`) is a fixture placed per task (its `body_pos`); the handle slides on it. The
 # grip cylinder (r 2.2 cm, half-length 7 cm along x) is a capsule of the same radius and straight length
@@ -31,6 +32,7 @@ HANDLE_BODIES = """
 """
 
 
+@register
 class HandlePullV3(SawyerEnv):
     name = "handle-pull-v3"
     rand_low = (-0.1, 0.8, -0.001)

@@ -5,6 +5,7 @@ import numpy as np
 
 from envs import rewards, scene
 from envs.sawyer import SawyerEnv, scipy_quat_from_matrix
+from envs.registry import register
 
 LEVER_RADIUS = 0.2
 
@@ -33,6 +34,7 @@ LEVER_BODIES = """
 """
 
 
+@register
 class LeverPullV3(SawyerEnv):
     name = "lever-pull-v3"
     rand_low = (-0.1, 0.7, 0.0)

@@ -13,6 +13,7 @@ import numpy as np
 
 from envs import rewards, scene
 from envs.sawyer import SawyerEnv, recorded_qpos_address, scipy_quat_from_matrix
+from envs.registry import register
 
 TARGET_RADIUS = 0.07
 GOAL_OFFSET = (0.03, 0.0, 0.13)  # target = box + this (the hole, 3 cm inside the mouth)
@@ -58,6 +59,7 @@ def _quat_rotate(quat, v):
     return v + w * t + np.cross(xyz, t)
 
 
+@register
 class PegInsertSideV3(SawyerEnv):
     name = "peg-insert-side-v3"
     rand_low = (0.0, 0.5, 0.02, -0.35, 0.4, -0.001)

@@ -4,8 +4,10 @@ import jax.numpy as jnp
 
 from envs import rewards
 from envs.objects.cylinder import CylinderEnv
+from envs.registry import register
 
 
+@register
 class PickPlaceV3(CylinderEnv):
     name = "pick-place-v3"
     rand_low = (-0.1, 0.6, 0.02, -0.1, 0.8, 0.05)

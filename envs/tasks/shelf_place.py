@@ -10,6 +10,7 @@ import jax.numpy as jnp
 
 from envs import rewards, scene
 from envs.sawyer import SawyerEnv, scipy_quat_from_matrix
+from envs.registry import register
 
 TARGET_RADIUS = 0.05
 GOAL_HEIGHT = 0.3  # the goal site above the shelf body: shelf = task goal - (0, 0, 0.3)
@@ -36,6 +37,7 @@ SHELF_BODIES = f"""
 """
 
 
+@register
 class ShelfPlaceV3(SawyerEnv):
     name = "shelf-place-v3"
     rand_low = (-0.1, 0.5, 0.019, -0.1, 0.8, 0.299)

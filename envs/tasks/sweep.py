@@ -4,6 +4,7 @@ import jax.numpy as jnp
 
 from envs import rewards, scene
 from envs.sawyer import SawyerEnv
+from envs.registry import register
 
 GOAL_X, GOAL_Z = 0.5, 0.01
 
@@ -18,6 +19,7 @@ CUBE_BODY = """
 """
 
 
+@register
 class SweepV3(SawyerEnv):
     name = "sweep-v3"
     rand_low = (-0.1, 0.6, 0.02)

@@ -5,6 +5,7 @@ import numpy as np
 
 from envs import rewards, scene
 from envs.sawyer import SawyerEnv, scipy_quat_from_matrix
+from envs.registry import register
 
 HOLE_CENTRE = (0.0, 0.84, 0.02)
 
@@ -20,6 +21,7 @@ CUBE_BODY = """
 TABLE_PIECES = ("slab_front", "slab_left", "slab_right", "slab_back", "hole_floor")
 
 
+@register
 class SweepIntoV3(SawyerEnv):
     name = "sweep-into-v3"
     rand_low = (-0.1, 0.6, 0.02, -0.001, 0.8399, 0.0199)

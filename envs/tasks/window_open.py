@@ -4,6 +4,7 @@ import jax.numpy as jnp
 
 from envs import rewards, scene
 from envs.sawyer import SawyerEnv
+from envs.registry import register
 
 HANDLE_OPEN_START = (-0.04, -0.095, 0.0)  # site `handleOpenStart` on the pane
 TARGET_RADIUS = 0.05
@@ -42,6 +43,7 @@ WINDOW_BODIES = """
 """
 
 
+@register
 class WindowOpenV3(SawyerEnv):
     name = "window-open-v3"
     rand_low = (-0.1, 0.7, 0.16)
