@@ -1,7 +1,10 @@
 """Shared pieces of the benchmark scripts: the env-stepping program, task batches, the action
 stream, subprocess workers and the machine description recorded with every result.
 
-Importing this module imports `envs` first, which sets XLA's CPU flags before JAX starts.
+The scripts run from the repository root as `python benchmarks/<script>.py` with the package installed
+(`pip install -e .`). Importing this module calls `envs.runtime.configure(compile_cache=None)`: XLA's
+CPU flags before JAX starts; no compilation cache, so measured compile times are real unless
+JAX_COMPILATION_CACHE_DIR turns JAX's cache on (gpu_session.sh's WARM=1).
 """
 
 from __future__ import annotations
@@ -18,19 +21,17 @@ import sys
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parent.parent
-if str(REPO) not in sys.path:
-    sys.path.insert(0, str(REPO))
+import envs
+import envs.task_sets
+import jax
+import jax.numpy as jnp
+import numpy as np
+from envs import layout
+from envs.scene import FRAME_SKIP
+from jax.sharding import Mesh, NamedSharding, PartitionSpec as P
 
-import envs  # noqa: E402  (sets XLA_FLAGS before JAX initialises)
-import jax  # noqa: E402
-import jax.numpy as jnp  # noqa: E402
-import numpy as np  # noqa: E402
-from jax.sharding import Mesh, NamedSharding, PartitionSpec as P  # noqa: E402
+envs.runtime.configure(compile_cache=None)  # before anything starts JAX's backends
 
-import envs.task_sets  # noqa: E402
-
-FRAME_SKIP = 5  # physics steps per env step
 ACTION_STREAMS = 16  # env i of a batch follows action stream i % ACTION_STREAMS
 ACTION_SEED = 0
 TASK_SEED = 0  # ML1(name, seed) train tasks; env i of a family gets task i % 50

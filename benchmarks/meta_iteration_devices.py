@@ -19,10 +19,10 @@ def main() -> None:
     parser.add_argument("--devices", type=int, default=1)
     parser.add_argument("--iterations", type=int, default=3)
     args = parser.parse_args()
-    os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} --xla_force_host_platform_device_count={args.devices}"
-
-    import envs  # noqa: F401  (XLA CPU flags before JAX starts)
+    import envs
     import envs.task_sets
+
+    envs.runtime.configure(cpu_devices=args.devices, compile_cache=None)  # before JAX starts
     import jax
 
     from mjx_maml.maml import MAMLConfig, device_mesh, make_meta_learner

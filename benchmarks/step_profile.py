@@ -32,6 +32,8 @@ import numpy as np
 from mujoco import mjx
 from mujoco.mjx._src import collision_driver, constraint, forward, smooth, solver
 
+from envs.scene import FRAME_SKIP
+
 PIECES = {
     "kinematics": lambda m, d: smooth.factor_m(m, smooth.tendon_armature(m, smooth.crb(m, smooth.tendon(m, smooth.camlight(m, smooth.com_pos(m, smooth.kinematics(m, d))))))),
     "collision": collision_driver.collision,
@@ -96,8 +98,8 @@ def main(argv: list[str] | None = None) -> None:
         vpiece = jax.vmap(lambda bp, d, piece=piece: piece(env._model(bp), d))
         pieces[name], data = time_fn(vpiece, 1, body_pos, data, **timing)
 
-    per_step = {name: common.FRAME_SKIP * s for name, s in pieces.items()}
-    per_step["obs_reward_kinematics"] = env_step_s - common.FRAME_SKIP * substep_s
+    per_step = {name: FRAME_SKIP * s for name, s in pieces.items()}
+    per_step["obs_reward_kinematics"] = env_step_s - FRAME_SKIP * substep_s
     result = {
         "machine": common.machine_info(),
         "command": " ".join(sys.argv),

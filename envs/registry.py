@@ -16,7 +16,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from envs import layout
+from envs import layout, runtime
 from envs.core import RAND_VEC_SIZE, Task
 from envs.sawyer import SawyerEnv
 
@@ -96,8 +96,14 @@ def family_class(name: str) -> type[SawyerEnv]:
 
 @functools.lru_cache(maxsize=None)
 def make(name: str) -> SawyerEnv:
-    """The env of one task family (cached: one compiled model per family)."""
-    return _FAMILIES[check_name(name)]()
+    """The env of one task family (cached: one compiled model per family).
+
+    Warns once per process (`envs.runtime.warn_if_unconfigured`) when JAX runs on the CPU without the
+    XLA flags `envs.runtime.configure()` sets.
+    """
+    cls = _FAMILIES[check_name(name)]
+    runtime.warn_if_unconfigured()
+    return cls()
 
 
 def family_index(name: str) -> int:

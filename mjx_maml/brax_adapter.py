@@ -9,35 +9,17 @@ for the first state of the episode when done). Observations are the 39-d Meta-Wo
 4-d in [-1, 1]; `metrics` carries the step's `success` and `reward`.
 
     env = BraxAdapter("reach-v3")
-    install_jax_compat()  # brax 0.14.2's ppo.train still calls jax.device_put_replicated
+    envs.runtime.install_brax_compat()  # brax 0.14.2's ppo.train still calls jax.device_put_replicated
     make_policy, params, metrics = brax.training.agents.ppo.train.train(env, num_timesteps=..., episode_length=150, ...)
 """
 
 from __future__ import annotations
 
 import jax
-import numpy as np
 from brax.envs.base import Env, State
-from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 import envs
-
-
-def _device_put_replicated(x, devices):
-    """JAX's documented drop-in for the removed `jax.device_put_replicated`: a leading device axis."""
-    sharding = NamedSharding(Mesh(np.asarray(devices), ("replica",)), PartitionSpec("replica"))
-    return jax.device_put(jax.tree.map(lambda a: np.stack([np.asarray(a)] * len(devices)), x), sharding)
-
-
-def install_jax_compat() -> None:
-    """Restores `jax.device_put_replicated` (removed in JAX 0.10), which brax 0.14.2's `ppo.train` calls.
-
-    Sets the attribute only where this JAX lacks it; a no-op on JAX versions that still have it.
-    """
-    try:
-        jax.device_put_replicated  # noqa: B018
-    except AttributeError:
-        jax.device_put_replicated = _device_put_replicated
+from envs.runtime import install_brax_compat  # noqa: F401  (moved to envs.runtime; brax's ppo.train needs it)
 
 
 def _metrics(inner) -> dict[str, jax.Array]:

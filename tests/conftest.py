@@ -8,18 +8,13 @@ session-scoped `family_env` cache, and JAX's persistent compilation cache keeps 
 from __future__ import annotations
 
 import functools
-import os
-from pathlib import Path
 
-import envs  # noqa: F401  (sets the XLA CPU flags before JAX initialises)
+import envs
 import jax
 import pytest
 
-jax.config.update(
-    "jax_compilation_cache_dir",
-    os.environ.get("MJX_MAML_JAX_CACHE", str(Path.home() / ".cache" / "mjx_maml" / "jax")),
-)
-jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
+# The XLA:CPU flags and JAX's persistent compilation cache, before any test starts JAX's backends.
+envs.runtime.configure()
 
 BATCH = 20  # tasks per family in the env tests (the scripted-policy test uses 20 variants)
 

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 from brax.envs.wrappers import training as brax_training
 
-from mjx_maml.brax_adapter import BraxAdapter, install_jax_compat
+from envs.runtime import install_brax_compat
+from mjx_maml.brax_adapter import BraxAdapter
 
 
 def test_reset_and_step_shapes_under_brax_training_wrappers():
@@ -33,7 +34,7 @@ def test_reset_and_step_shapes_under_brax_training_wrappers():
 def test_brax_ppo_trains_reach():
     from brax.training.agents.ppo import train as ppo
 
-    install_jax_compat()
+    install_brax_compat()
     metrics_seen = []
     train = functools.partial(
         ppo.train, num_timesteps=2 * 4 * 8 * 5, episode_length=20, num_envs=4, batch_size=4, num_minibatches=2,
