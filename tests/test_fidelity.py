@@ -4,8 +4,8 @@
 the real Meta-World (it cannot share this venv's mujoco). The scripted-policy test uses
 `metaworld.policies`, the pure-numpy expert policies that import with any mujoco.
 
-The tests run over every registered family; one without recorded data (a task that is not Meta-World's)
-is skipped with the reason.
+The tests run over every registered family; one without recorded data (a task that is not Meta-World's,
+such as examples/battery_removal.py, imported here for that reason) is skipped with the reason.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ import pytest
 import envs
 from envs import registry, task_sets
 from envs.core import sanitize_action
+from examples import battery_removal  # noqa: F401  (registers a family without Meta-World data)
 from tests.conftest import BATCH, stepping_params
 
 DATA = Path(__file__).parent / "data" / "metaworld"
