@@ -176,6 +176,11 @@ class SawyerEnv:
         """
         raise NotImplementedError
 
+    def body_and_geom_pose(self, data: mjx.Data, body: str, geom: str) -> tuple[jax.Array, jax.Array]:
+        """A common `object_pose`: `body`'s origin (3,) and `geom`'s orientation as a scipy (x, y, z, w) quaternion."""
+        body_id, geom_id = self.mj_model.body(body).id, self.mj_model.geom(geom).id
+        return data.xpos[body_id], scipy_quat_from_matrix(data.geom_xmat[geom_id].reshape(3, 3))
+
     def live_extra(self, data: mjx.Data) -> dict[str, jax.Array]:
         """Task-specific live quantities the reward reads (default none)."""
         return {}

@@ -31,7 +31,7 @@ import jax.numpy as jnp
 
 import envs
 from envs import rewards, scene
-from envs.sawyer import SawyerEnv, scipy_quat_from_matrix
+from envs.sawyer import SawyerEnv
 
 BATTERY_HALF = (0.02, 0.01, 0.0075)  # m: 4 x 2 x 1.5 cm
 BATTERY_MASS = 0.03  # kg (a density of 2.5 g/cm^3)
@@ -101,8 +101,7 @@ class BatteryRemovalV0(SawyerEnv):
         return qpos, {"receptacle": receptacle}, episode
 
     def object_pose(self, data):
-        body, geom = self.mj_model.body("battery").id, self.mj_model.geom("battery_geom").id
-        return data.xpos[body], scipy_quat_from_matrix(data.geom_xmat[geom].reshape(3, 3))
+        return self.body_and_geom_pose(data, "battery", "battery_geom")
 
     def reward(self, obs, action, live, episode):
         obj, tcp, target, obj_init = obs[4:7], live["tcp"], episode["target_pos"], episode["obj_init_pos"]

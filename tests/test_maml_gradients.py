@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import envs.task_sets
+from envs import layout
 from mjx_maml import advantages, losses
 from mjx_maml.maml import MAMLConfig, make_meta_learner
 from mjx_maml.policy import gaussian_log_prob
@@ -42,7 +43,7 @@ def frozen_data():
     f32, f64 = cast(jnp.float32), cast(jnp.float64)
     theta = f64(learner.init(jax.random.PRNGKey(3)).params)
     tasks = task_set.sample(jax.random.PRNGKey(4), "train", 2)
-    env_tasks = jax.tree.map(lambda x: jnp.repeat(x, 2, axis=0), tasks)
+    env_tasks = layout.repeat_episodes(tasks, 2)
     per_task = lambda p: jax.tree.map(lambda x: jnp.broadcast_to(x, (2,) + x.shape), p)
 
     def adv_of(traj):

@@ -1,7 +1,7 @@
 """The free cylinder that reach, push and pick-place share (spec 2.1-2.3): its MJCF and observation."""
 
 from envs import scene
-from envs.sawyer import SawyerEnv, scipy_quat_from_matrix
+from envs.sawyer import SawyerEnv
 
 # Free cylinder (r 2 cm, half-height 2 cm, 0.75 kg). `objGeom` (a cylinder) touches the table through a
 # plane-cylinder pair. MJX has no box-cylinder collision, and a box-mesh (prism) pair costs 4x a whole
@@ -31,5 +31,4 @@ class CylinderEnv(SawyerEnv):
         return scene.SceneSpec(name=self.name, bodies=CYLINDER_BODY, pairs=CYLINDER_PAIRS, assets=CYLINDER_ASSETS)
 
     def object_pose(self, data):
-        body, geom = self.mj_model.body("obj").id, self.mj_model.geom("objGeom").id
-        return data.xpos[body], scipy_quat_from_matrix(data.geom_xmat[geom])
+        return self.body_and_geom_pose(data, "obj", "objGeom")

@@ -9,7 +9,7 @@ the fingers touch the cube (success comes while the cube is still held, above th
 import jax.numpy as jnp
 
 from envs import rewards, scene
-from envs.sawyer import SawyerEnv, scipy_quat_from_matrix
+from envs.sawyer import SawyerEnv
 from envs.registry import register
 
 TARGET_RADIUS = 0.05
@@ -60,8 +60,7 @@ class ShelfPlaceV3(SawyerEnv):
         return qpos, {"shelf": shelf}, {"target_pos": target, "obj_init_pos": obj_init}
 
     def object_pose(self, data):
-        body, geom = self.mj_model.body("obj").id, self.mj_model.geom("objGeom").id
-        return data.xpos[body], scipy_quat_from_matrix(data.geom_xmat[geom].reshape(3, 3))
+        return self.body_and_geom_pose(data, "obj", "objGeom")
 
     def reward(self, obs, action, live, episode):
         obj, tcp, target, obj_init = obs[4:7], live["tcp"], episode["target_pos"], episode["obj_init_pos"]

@@ -4,7 +4,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from envs import rewards, scene
-from envs.sawyer import SawyerEnv, scipy_quat_from_matrix
+from envs.sawyer import SawyerEnv
 from envs.registry import register
 
 HOLE_CENTRE = (0.0, 0.84, 0.02)
@@ -53,8 +53,7 @@ class SweepIntoV3(SawyerEnv):
         return qpos, {}, {"target_pos": jnp.array(HOLE_CENTRE), "obj_init_pos": obj_init}
 
     def object_pose(self, data):
-        body, geom = self.mj_model.body("obj").id, self.mj_model.geom("objGeom").id
-        return data.xpos[body], scipy_quat_from_matrix(data.geom_xmat[geom])
+        return self.body_and_geom_pose(data, "obj", "objGeom")
 
     def reward(self, obs, action, live, episode):
         obj, tcp, obj_init = obs[4:7], live["tcp"], episode["obj_init_pos"]
