@@ -73,11 +73,12 @@ def scipy_quat_from_matrix(mat: jax.Array) -> jax.Array:
 
 
 class SawyerEnv:
-    """One Meta-World v3 task family on MJX.
+    """One task family on MJX: a Meta-World v3 family, or any task on the Sawyer scene (`envs.register`).
 
     Class attributes a task sets:
-      name: Meta-World name, e.g. "push-v3".
-      rand_low, rand_high: bounds of `_random_reset_space` (3 or 6 entries), metres.
+      name: the family's name, e.g. "push-v3" (Meta-World's for its families).
+      rand_low, rand_high: bounds of the task vector, Meta-World's `_random_reset_space` (1 to 6
+        entries; Meta-World's have 3 or 6), metres.
       goal_low, goal_high: `goal_space` bounds (clip obs[36:39] when the goal is observable).
       hand_init_pos: (3,) settle target of the hand.
       min_object_goal_xy: Meta-World's rejection threshold between rand[0:2] and rand[3:5] (0: none).
@@ -168,8 +169,8 @@ class SawyerEnv:
         Args:
           obs: (39,) clipped observation of this step.
           action: (4,) sanitised action.
-          live: simulator quantities after the step: `tcp`, `left_pad`, `right_pad` (3,), `qpos` (nq,),
-            plus task-specific entries from `live_extra`.
+          live: simulator quantities after the step: `tcp`, `left_pad`, `right_pad` (3,), `qpos` (nq,)
+            (find a joint's entries with `qpos_address`), plus task-specific entries from `live_extra`.
           episode: constants fixed at reset (`target_pos`, `obj_init_pos`, `init_tcp`, ...).
         Returns:
           reward () in [0, 10], success () in {0, 1}.
