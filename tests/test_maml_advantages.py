@@ -7,9 +7,10 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+import envs.task_sets
 from mjx_maml import advantages
 from mjx_maml.maml import MAMLConfig, make_meta_learner
-from tests import pointmass
+from tests import pointmass  # noqa: F401  (registers the task set "test:pointmass")
 
 
 def test_discounted_cumsum_and_gae_reduce_to_returns():
@@ -55,9 +56,9 @@ def test_task_advantages_are_normalised(baseline):
 
 def test_maml_improves_post_adaptation_on_the_point_mass():
     config = MAMLConfig(meta_batch_size=10, episodes_per_task=10, horizon=50, hidden_sizes=(32, 32), outer_lr=0.003)
-    suite = pointmass.SUITES["test:pointmass"](0)
-    env = suite.make_env(suite.task_set.train_families, 100)
-    learner = make_meta_learner(config, env, suite.task_set)
+    task_set = envs.task_sets.get("test:pointmass", 0)
+    env = task_set.make_env(task_set.train_families, 100)
+    learner = make_meta_learner(config, env, task_set)
     state = learner.init(jax.random.PRNGKey(0))
     post_success = []
     for _ in range(120):
