@@ -1,7 +1,10 @@
 """Shared pieces of the benchmark scripts: the env-stepping program, task batches, the action
 stream, subprocess workers and the machine description recorded with every result.
 
-Importing this module imports `envs` first, which sets XLA's CPU flags before JAX starts.
+The scripts run from the repository root as `python benchmarks/<script>.py` with the package installed
+(`pip install -e .`). Importing this module calls `envs.runtime.configure(compile_cache=None)`: XLA's
+CPU flags before JAX starts; no compilation cache, so measured compile times are real unless
+JAX_COMPILATION_CACHE_DIR turns JAX's cache on (gpu_session.sh's WARM=1).
 """
 
 from __future__ import annotations
@@ -18,19 +21,17 @@ import sys
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parent.parent
-if str(REPO) not in sys.path:
-    sys.path.insert(0, str(REPO))
+import envs
+import envs.task_sets
+import jax
+import jax.numpy as jnp
+import numpy as np
+from envs import layout
+from envs.scene import FRAME_SKIP
+from jax.sharding import Mesh, NamedSharding, PartitionSpec as P
 
-import envs  # noqa: E402  (sets XLA_FLAGS before JAX initialises)
-import jax  # noqa: E402
-import jax.numpy as jnp  # noqa: E402
-import numpy as np  # noqa: E402
-from jax.sharding import Mesh, NamedSharding, PartitionSpec as P  # noqa: E402
+envs.runtime.configure(compile_cache=None)  # before anything starts JAX's backends
 
-import envs.benchmarks  # noqa: E402
-
-FRAME_SKIP = 5  # physics steps per env step
 ACTION_STREAMS = 16  # env i of a batch follows action stream i % ACTION_STREAMS
 ACTION_SEED = 0
 TASK_SEED = 0  # ML1(name, seed) train tasks; env i of a family gets task i % 50
@@ -45,8 +46,8 @@ def action_stream(steps: int, streams: int = ACTION_STREAMS, seed: int = ACTION_
 
 @functools.lru_cache(maxsize=None)
 def ml1_task_vectors(name: str) -> np.ndarray:
-    """(50, k) the ML1(name, TASK_SEED) train task vectors (identical to Meta-World's, see envs.benchmarks)."""
-    return envs.benchmarks.meta_world_rand_vecs([name], TASK_SEED)[name]
+    """(50, k) the ML1(name, TASK_SEED) train task vectors (identical to Meta-World's, see envs.task_sets)."""
+    return envs.task_sets.meta_world_rand_vecs([name], TASK_SEED)[name]
 
 
 # ----------------------------------------------------------------------------- the stepping program
@@ -88,7 +89,7 @@ class SteppingProgram:
                 vecs = ml1_task_vectors(name)
                 index = (b * g + np.arange(g)) % len(vecs)
                 fam_tasks.append(envs.make_tasks(name, vecs[index], goal_observable=False))
-            per_block.append(jax.tree.map(lambda *xs: jnp.concatenate(xs), *fam_tasks))
+            per_block.append(layout.concat_families(fam_tasks))
         return jax.tree.map(lambda *xs: jnp.stack(xs), *per_block)
 
     def actions(self) -> np.ndarray:

@@ -34,10 +34,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from envs import benchmarks as mw_benchmarks
-from envs import layout
-from envs import registry
-from mjx_maml import suites
+import envs
+from envs import layout, registry, task_sets
 from mjx_maml.agents.maml import MAMLConfig, MAMLLearner
 from mjx_maml.train import TrainConfig
 
@@ -46,15 +44,14 @@ ML10_EPISODES = 10
 ML10_HORIZON = 500
 
 
-def mixed_task_set(families: tuple[str, ...], seed: int = 0) -> mw_benchmarks.TaskSet:
+def mixed_task_set(families: tuple[str, ...], seed: int = 0) -> task_sets.TaskSet:
     """A TaskSet over `families` with Meta-World's seeded task vectors (goal hidden, as ML10)."""
-    vecs = mw_benchmarks.meta_world_rand_vecs(families, seed)
-    batches = [registry.make_tasks(name, v, goal_observable=False) for name, v in vecs.items()]
-    tasks = layout.concat_families(batches)
-    return mw_benchmarks.TaskSet(f"mixed:{len(families)}", families, families, tasks, tasks)
+    vecs = task_sets.meta_world_rand_vecs(families, seed)
+    tasks = layout.concat_families([registry.make_tasks(name, v, goal_observable=False) for name, v in vecs.items()])
+    return task_sets.TaskSet(f"mixed:{len(families)}", families, families, tasks, tasks)
 
 
-FAMILY_SETS = {"ML10": mw_benchmarks.ML10_TRAIN, "PAPER": mw_benchmarks.PAPER_TRAIN}
+FAMILY_SETS = {"ML10": task_sets.ML10_TRAIN, "PAPER": task_sets.PAPER_TRAIN}
 
 
 def ml10_size_families(spec: str) -> tuple[str, ...]:
@@ -62,10 +59,10 @@ def ml10_size_families(spec: str) -> tuple[str, ...]:
     (the first N of `envs.TASK_NAMES`); N must divide ML10's 20 tasks."""
     if spec in FAMILY_SETS:
         families = FAMILY_SETS[spec]
-    elif spec.isdigit() and 1 <= int(spec) <= len(registry.TASK_NAMES):
-        families = registry.TASK_NAMES[: int(spec)]
+    elif spec.isdigit() and 1 <= int(spec) <= len(envs.TASK_NAMES):
+        families = envs.TASK_NAMES[: int(spec)]
     else:
-        raise ValueError(f"--families must be one of {', '.join(FAMILY_SETS)} or a count in [1, {len(registry.TASK_NAMES)}]; got {spec!r}")
+        raise ValueError(f"--families must be one of {', '.join(FAMILY_SETS)} or a count in [1, {len(envs.TASK_NAMES)}]; got {spec!r}")
     if ML10_TASKS % len(families):
         raise ValueError(f"--families: {len(families)} families do not divide ML10's {ML10_TASKS} tasks")
     return tuple(registry.check_name(f) for f in families)
@@ -81,9 +78,9 @@ def setup(size: str, families_spec: str):
     else:
         train = TrainConfig()
         config = train.maml
-        task_set = suites.resolve(train.task_set, train.seed).task_set
+        task_set = task_sets.get(train.task_set, train.seed)
         families = task_set.train_families
-    env = common.envs.VectorEnv(families, config.meta_batch_size * config.episodes_per_task)
+    env = envs.VectorEnv(families, config.meta_batch_size * config.episodes_per_task)
     desc = (
         f"{size}: {len(families)} families x {config.meta_batch_size} tasks x {config.episodes_per_task} episodes "
         f"x {config.horizon} steps ({', '.join(families)})"

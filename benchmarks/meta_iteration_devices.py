@@ -19,10 +19,10 @@ def main() -> None:
     parser.add_argument("--devices", type=int, default=1)
     parser.add_argument("--iterations", type=int, default=3)
     args = parser.parse_args()
-    os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} --xla_force_host_platform_device_count={args.devices}"
+    import envs
+    import envs.task_sets
 
-    import envs  # noqa: F401  (XLA CPU flags before JAX starts)
-    import envs.benchmarks
+    envs.runtime.configure(cpu_devices=args.devices, compile_cache=None)  # before JAX starts
     import jax
 
     from mjx_maml.agents.maml import MAMLConfig, MAMLLearner
@@ -31,7 +31,7 @@ def main() -> None:
     config = MAMLConfig(meta_batch_size=10, episodes_per_task=4, horizon=150)
     mesh = device_mesh(args.devices)
     env = envs.VectorEnv(("reach-v3",), config.meta_batch_size // args.devices * config.episodes_per_task)
-    learner = MAMLLearner(config, env, envs.benchmarks.ml1("reach-v3", 0), mesh)
+    learner = MAMLLearner(config, env, envs.task_sets.ml1("reach-v3", 0), mesh)
     state = learner.init(jax.random.PRNGKey(0))
     start = time.perf_counter()
     meta_iteration = learner.meta_iteration.lower(state, state.rng).compile()

@@ -1,4 +1,5 @@
-"""The functional env API shared by every task: `Task`, `State`, and the single-family `TaskEnv` protocol.
+"""The functional env API shared by every task: `Task`, `State`, the single-family `TaskEnv` protocol
+and the `BatchEnv` protocol of a whole batch of envs.
 
 Follows Brax / MuJoCo Playground: an env is a pair of pure functions
 
@@ -27,7 +28,7 @@ class Task:
     """One Meta-World task variant, as arrays (a batch of tasks is the same tree with a leading axis).
 
     Attributes:
-      family: () int32, index of the task family in `envs.registry.TASK_NAMES`.
+      family: () int32, index of the task family in `envs.task_names()` (registration order).
       rand_vec: (6,) float32, Meta-World's `_last_rand_vec` (object/goal positions, metres), zero padded.
       goal_observable: () bool, True shows the goal in obs[36:39] (MT benchmarks), False zeros it (ML).
     """
@@ -61,7 +62,7 @@ class State:
 
 
 class TaskEnv(Protocol):
-    """What every task family provides (see `envs.base.SawyerEnv`)."""
+    """What every task family provides (see `envs.sawyer.SawyerEnv`)."""
 
     name: str
     observation_size: int
@@ -74,10 +75,11 @@ class TaskEnv(Protocol):
 
 
 class BatchEnv(Protocol):
-    """A batch of envs stepped together (`envs.VectorEnv`, or any env the trainer can drive).
+    """What a batch of envs provides to a trainer (`envs.VectorEnv`, or any env a task set makes).
 
-    `reset(rng, tasks)` and `step(state, actions)` act on `batch_size` envs at once; the state
-    exposes `obs` (batch, observation_size), `reward` (batch,) and `info["success"]` (batch,).
+    `reset(rng, tasks)` and `step(state, actions)` act on `batch_size` envs at once, laid out as
+    `envs.layout` describes; the state exposes `obs` (batch_size, observation_size), `reward`
+    (batch_size,), `done` (batch_size,) and `info["success"]` (batch_size,).
     """
 
     observation_size: int

@@ -21,13 +21,12 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
 import sys
 import time
 from pathlib import Path
 from typing import Literal
 
-import envs  # noqa: F401  (sets XLA:CPU flags; must run before anything starts JAX's backends)
+import envs.runtime
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -79,7 +78,7 @@ class EvalConfig:
     seed: int = 0
     baseline: bool = True
     baseline_from: Path | None = None
-    compile_cache: str = os.environ.get("MJX_MAML_JAX_CACHE", str(Path.home() / ".cache" / "mjx_maml" / "jax"))
+    compile_cache: str = envs.runtime.default_compile_cache_dir()
     ppo: PPOConfig = PPOConfig()
     metaworld: MetaWorldProtocol = MetaWorldProtocol()
 
@@ -113,7 +112,7 @@ class EvalConfig:
 
 def make_plan(config: EvalConfig, run: Run) -> Plan:
     """The protocol's test tasks and rollout sizes for `run`."""
-    return config.protocol_object.plan(run.suite.task_set, config.seed, config.episodes, config.horizon, run.config)
+    return config.protocol_object.plan(run.task_set, config.seed, config.episodes, config.horizon, run.config)
 
 
 def ppo_variants(config: EvalConfig, plan: Plan) -> int:
@@ -196,15 +195,12 @@ def reused_baseline(path: Path, result: dict) -> dict:
 def evaluate(config: EvalConfig) -> dict:
     """Runs the evaluation and writes its outputs; returns the eval.json dict."""
     t_start = time.perf_counter()
-    if config.compile_cache:
-        jax.config.update("jax_compilation_cache_dir", config.compile_cache)
-        jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
     run = load_run(config.run_dir)
-    suite = run.suite
-    families = tuple(suite.task_set.test_families)
+    task_set = run.task_set
+    families = tuple(task_set.test_families)
     plan = make_plan(config, run)
-    env = suite.make_env(families, plan.per_family * plan.episodes)
-    eval_env = suite.make_env(families, plan.per_family)
+    env = task_set.make_env(families, plan.per_family * plan.episodes)
+    eval_env = task_set.make_env(families, plan.per_family)
     if plan.horizon > env.episode_length:
         raise ValueError(f"horizon {plan.horizon} exceeds the env's episode_length {env.episode_length}")
     maml_rng, ppo_rng = jax.random.split(jax.random.PRNGKey(config.seed + 1))
@@ -235,8 +231,8 @@ def evaluate(config: EvalConfig) -> dict:
         t0 = time.perf_counter()
         ppo_plan = plan.first_variants(len(families), ppo_variants(config, plan))
         ppo_steps = [s for s in sorted(set(config.steps) | set(config.ppo.steps)) if s <= config.ppo.n_updates]
-        ppo = ppo_curve(run, config.ppo, suite.make_env(families, ppo_plan.per_family * ppo_plan.episodes),
-                        suite.make_env(families, ppo_plan.per_family), ppo_plan, ppo_rng, tuple(ppo_steps))
+        ppo = ppo_curve(run, config.ppo, task_set.make_env(families, ppo_plan.per_family * ppo_plan.episodes),
+                        task_set.make_env(families, ppo_plan.per_family), ppo_plan, ppo_rng, tuple(ppo_steps))
         timings["ppo_s"] = time.perf_counter() - t0
         result["ppo"] = method_results(ppo, ppo_steps, families, config)
         result["ppo"]["report_steps"] = list(config.ppo.steps)
@@ -259,6 +255,7 @@ def evaluate(config: EvalConfig) -> dict:
 def main(argv: list[str] | None = None) -> None:
     try:
         config = tyro.cli(EvalConfig, args=argv, prog="python -m mjx_maml.evaluate")
+        envs.runtime.configure(compile_cache=config.compile_cache or None)
         result = evaluate(config)
         print(report.table2_markdown(result))
     except ValueError as err:

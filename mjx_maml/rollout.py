@@ -9,7 +9,6 @@ import jax.numpy as jnp
 from flax import struct
 
 from envs.core import BatchEnv
-
 from mjx_maml.policy import gaussian_log_prob, sample_action
 
 

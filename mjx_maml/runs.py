@@ -13,7 +13,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from mjx_maml import suites
+import envs.task_sets
 from mjx_maml.checkpoint import Checkpointer
 from mjx_maml.extensions import import_modules
 from mjx_maml.learner import MetaLearner, get_algorithm
@@ -27,7 +27,7 @@ class Run:
       dir: the run directory.
       task_set_name: its `--task-set`; seed: its `--seed`; algorithm: its `--algorithm`.
       config: the algorithm's config (e.g. a MAMLConfig) as trained.
-      suite: the resolved task set and its env constructor.
+      task_set: the resolved task set (`envs.task_sets.get`), which also builds its batch envs.
       learner: the algorithm's learner over the run's train families (one device).
       state: the newest checkpoint's state; iteration: its meta-iteration.
     """
@@ -37,7 +37,7 @@ class Run:
     seed: int
     algorithm: str
     config: Any
-    suite: suites.Suite
+    task_set: Any
     learner: MetaLearner
     state: Any
     iteration: int
@@ -91,12 +91,12 @@ def load_run(run_dir: Path) -> Run:
     checkpoints = run_dir / "checkpoints"
     if not checkpoints.is_dir():
         raise ValueError(f"run dir {run_dir} has no checkpoints ({checkpoints} is missing)")
-    suite = suites.resolve(saved["task_set"], saved["seed"])
-    families = tuple(suite.task_set.train_families)
-    learner = algorithm.make_learner(config, suite.make_env(families, config.envs_per_family(1)), suite.task_set)
+    task_set = envs.task_sets.get(saved["task_set"], saved["seed"])
+    families = tuple(task_set.train_families)
+    learner = algorithm.make_learner(config, task_set.make_env(families, config.envs_per_family(1)), task_set)
     checkpointer = Checkpointer(checkpoints)
     try:
         state = checkpointer.restore_latest(learner.state_template(), context=f"evaluate {run_dir}")
     finally:
         checkpointer.close()
-    return Run(run_dir, saved["task_set"], saved["seed"], algorithm_name, config, suite, learner, state, int(state.iteration))
+    return Run(run_dir, saved["task_set"], saved["seed"], algorithm_name, config, task_set, learner, state, int(state.iteration))

@@ -17,14 +17,14 @@ import time
 from pathlib import Path
 from typing import Any
 
-import envs  # noqa: F401  (sets XLA:CPU flags; must run before anything starts JAX's backends)
+import envs.runtime
+import envs.task_sets
 import jax
 import numpy as np
 import tyro
 from tensorboardX import SummaryWriter
 from tqdm import tqdm
 
-from mjx_maml import suites
 from mjx_maml.agents.maml_config import PRESETS, MAMLConfig
 from mjx_maml.checkpoint import Checkpointer
 from mjx_maml.extensions import import_modules
@@ -183,10 +183,10 @@ def train(config: TrainConfig) -> Path:
             f"meta_batch_size {settings.meta_batch_size} does not divide over {n_devices} devices; "
             f"use a multiple of {n_devices} or set --devices"
         )
-    suite = suites.resolve(config.task_set, config.seed)
-    families = tuple(suite.task_set.train_families)
-    env = suite.make_env(families, settings.envs_per_family(n_devices))
-    learner = algorithm.make_learner(settings, env, suite.task_set, mesh)
+    task_set = envs.task_sets.get(config.task_set, config.seed)
+    families = tuple(task_set.train_families)
+    env = task_set.make_env(families, settings.envs_per_family(n_devices))
+    learner = algorithm.make_learner(settings, env, task_set, mesh)
     train_state = learner.init(jax.random.PRNGKey(config.seed))
 
     out.mkdir(parents=True, exist_ok=True)
@@ -245,12 +245,6 @@ def default_cpu_devices(meta_batch_size: int) -> int:
     return max(d for d in range(1, cores + 1) if meta_batch_size % d == 0)
 
 
-def use_cpu_devices(count: int) -> None:
-    """Makes XLA expose `count` host CPU devices; effective only before JAX creates its backends."""
-    flags = [f for f in os.environ.get("XLA_FLAGS", "").split() if "xla_force_host_platform_device_count" not in f]
-    os.environ["XLA_FLAGS"] = " ".join(flags + [f"--xla_force_host_platform_device_count={count}"])
-
-
 def split_preset(argv: list[str]) -> tuple[str, list[str]]:
     """(`--preset NAME` or `--preset=NAME`, the other arguments); "default" if not given.
 
@@ -284,7 +278,7 @@ def main(argv: list[str] | None = None) -> None:
         preset, argv = split_preset(sys.argv[1:] if argv is None else argv)
         config = tyro.cli(TrainConfig, args=argv, default=preset_config(preset), prog="python -m mjx_maml.train",
                           config=(tyro.conf.OmitArgPrefixes,), description=TRAIN_HELP)
-        use_cpu_devices(config.cpu_devices or default_cpu_devices(config.algorithm_config.meta_batch_size))
+        envs.runtime.configure(cpu_devices=config.cpu_devices or default_cpu_devices(config.algorithm_config.meta_batch_size))
         train(config)
     except ValueError as err:
         print(f"mjx_maml.train: error: {err}", file=sys.stderr)

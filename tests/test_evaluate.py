@@ -12,39 +12,30 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjx_maml import adaptation, evaluate, protocols, report, runs, stats, suites, train
+from mjx_maml import adaptation, evaluate, protocols, report, runs, stats, train
 from mjx_maml.policy import GaussianMLP
 from mjx_maml.rollout import rollout
 from tests import pointmass
 
 RUN_ARGS = [
-    "--task-set", "test:pointmass2", "--iterations", "2", "--checkpoint-every", "1", "--meta-batch-size", "2",
+    "--imports", "tests.pointmass", "--task-set", "test:pointmass2", "--iterations", "2", "--checkpoint-every", "1", "--meta-batch-size", "2",
     "--episodes-per-task", "2", "--horizon", "10", "--hidden-sizes", "8", "--cpu-devices", "1",
 ]
 EVAL_ARGS = ["--variants", "3", "--adapt-steps", "2", "--episodes", "2", "--horizon", "12", "--ppo.steps", "1", "3"]
 
 
-@pytest.fixture(autouse=True)
-def pointmass_suite(monkeypatch):
-    monkeypatch.setenv(suites.SUITE_MODULES_VAR, "tests.pointmass")
-
-
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory):
     """A 2-iteration run on the two-family point mass."""
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv(suites.SUITE_MODULES_VAR, "tests.pointmass")
-        out = tmp_path_factory.mktemp("run") / "run"
-        train.main([*RUN_ARGS, "--out-dir", str(out)])
+    out = tmp_path_factory.mktemp("run") / "run"
+    train.main([*RUN_ARGS, "--out-dir", str(out)])
     return out
 
 
 @pytest.fixture(scope="module")
 def evaluated(run_dir, tmp_path_factory):
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv(suites.SUITE_MODULES_VAR, "tests.pointmass")
-        out = tmp_path_factory.mktemp("eval")
-        evaluate.main(["--run-dir", str(run_dir), "--out-dir", str(out), *EVAL_ARGS])
+    out = tmp_path_factory.mktemp("eval")
+    evaluate.main(["--run-dir", str(run_dir), "--out-dir", str(out), *EVAL_ARGS])
     return out, json.loads((out / "eval.json").read_text())
 
 
@@ -171,10 +162,10 @@ def test_metaworld_counted_episodes_and_moving_average():
 
 
 def tiny_setup(n_per_family=2, episodes=2, horizon=8):
-    suite = pointmass.make_suite(("reach", "reach-left"), 0)
-    families = suite.task_set.test_families
-    env, eval_env = suite.make_env(families, n_per_family * episodes), suite.make_env(families, n_per_family)
-    tasks = suite.task_set.sample(jax.random.PRNGKey(0), "test", n_per_family)
+    task_set = pointmass.make_task_set(("reach", "reach-left"), 0)
+    families = task_set.test_families
+    env, eval_env = task_set.make_env(families, n_per_family * episodes), task_set.make_env(families, n_per_family)
+    tasks = task_set.sample(jax.random.PRNGKey(0), "test", n_per_family)
     policy = GaussianMLP(env.action_size, (8,))
     params = policy.init(jax.random.PRNGKey(1), jnp.zeros((env.observation_size,)))
     n = 2 * n_per_family
@@ -232,9 +223,8 @@ def test_maml_adaptation_uses_the_rollouts_and_step_zero_ignores_the_key(run_dir
     run = runs.load_run(run_dir)
     config = evaluate.EvalConfig(run_dir=run_dir, variants=2, adapt_steps=2, episodes=2, horizon=8)
     plan = evaluate.make_plan(config, run)
-    suite = run.suite
-    families = suite.task_set.test_families
-    env, eval_env = suite.make_env(families, 4), suite.make_env(families, 2)
+    families = run.task_set.test_families
+    env, eval_env = run.task_set.make_env(families, 4), run.task_set.make_env(families, 2)
     a = evaluate.maml_curve(run, env, eval_env, plan, jax.random.PRNGKey(0))
     b = evaluate.maml_curve(run, env, eval_env, plan, jax.random.PRNGKey(1))
     np.testing.assert_array_equal(a.eval_return[0], b.eval_return[0])

@@ -3,6 +3,9 @@
 `tests/data/metaworld/` was written by `scripts/record_metaworld_reference.py` in a separate venv with
 the real Meta-World (it cannot share this venv's mujoco). The scripted-policy test uses
 `metaworld.policies`, the pure-numpy expert policies that import with any mujoco.
+
+The tests run over every registered family; one without recorded data (a task that is not Meta-World's,
+such as examples/battery_removal.py, imported here for that reason) is skipped with the reason.
 """
 
 from __future__ import annotations
@@ -16,8 +19,9 @@ import numpy as np
 import pytest
 
 import envs
-from envs import benchmarks, registry
+from envs import registry, task_sets
 from envs.core import sanitize_action
+from examples import battery_removal  # noqa: F401  (registers a family without Meta-World data)
 from tests.conftest import BATCH, stepping_params
 
 DATA = Path(__file__).parent / "data" / "metaworld"
@@ -44,8 +48,20 @@ POLICIES = {
 
 
 def reference(name: str) -> dict[str, np.ndarray]:
-    with np.load(DATA / f"{name}.npz") as data:
+    """The family's recorded Meta-World data; skips the test for a family that has none."""
+    path = DATA / f"{name}.npz"
+    if not path.exists():
+        pytest.skip(f"{name}: no recorded Meta-World data ({path.relative_to(DATA.parents[2])} does not exist)")
+    with np.load(path) as data:
         return dict(data)
+
+
+def recorded_task_vectors(key: str) -> np.ndarray:
+    """Meta-World's task vectors under `key` in tasksets.npz; skips the test where none were recorded."""
+    with np.load(DATA / "tasksets.npz") as sets:
+        if key not in sets:
+            pytest.skip(f"no Meta-World task vectors recorded under {key!r} in tasksets.npz")
+        return sets[key]
 
 
 def _episode_constants(ref: dict[str, np.ndarray], env) -> dict[str, np.ndarray]:
@@ -54,7 +70,7 @@ def _episode_constants(ref: dict[str, np.ndarray], env) -> dict[str, np.ndarray]
     return {k: ref[k] for k in names}
 
 
-@pytest.mark.parametrize("name", envs.TASK_NAMES)
+@pytest.mark.parametrize("name", envs.task_names())
 def test_reward_and_success_match_recorded_metaworld(name):
     """Same inputs (clipped obs, action, live tcp/pads/qpos, episode constants) -> same reward/success."""
     ref, env = reference(name), envs.make(name)
@@ -71,7 +87,7 @@ def test_reward_and_success_match_recorded_metaworld(name):
     np.testing.assert_array_equal(np.asarray(success), ref["success"])
 
 
-@pytest.mark.parametrize("name", envs.TASK_NAMES)
+@pytest.mark.parametrize("name", envs.task_names())
 def test_reset_places_objects_and_goal_like_metaworld(name):
     ref, env = reference(name), envs.make(name)
     tasks = envs.make_tasks(name, ref["rand_vec"], goal_observable=True)
@@ -95,11 +111,13 @@ def test_hand_follows_recorded_metaworld_trajectory():
         np.testing.assert_allclose(np.asarray(state.obs[:, 0:3]), ref["obs"][:, t, 0:3], atol=2e-3)
 
 
-@pytest.mark.parametrize("name", stepping_params(envs.TASK_NAMES))
+@pytest.mark.parametrize("name", stepping_params(envs.task_names()))
 def test_scripted_policy_succeeds_on_90_percent_of_20_tasks(get_family_env, name):
     """Meta-World's expert (goal observable) on 20 sampled variants; real Meta-World: see scripted_success.json."""
     import metaworld.policies
 
+    if name not in POLICIES:
+        pytest.skip(f"{name}: no Meta-World scripted policy")
     policy = getattr(metaworld.policies, POLICIES[name])()
     fam = get_family_env(name)
     state = fam.reset(jax.random.PRNGKey(1), envs.sample_tasks(jax.random.PRNGKey(0), name, BATCH, goal_observable=True))
@@ -114,12 +132,11 @@ def test_scripted_policy_succeeds_on_90_percent_of_20_tasks(get_family_env, name
     assert succeeded.mean() >= 0.9, f"{name}: {succeeded.mean():.0%} (real Meta-World: {real['tasks'][name]['success_rate']:.0%})"
 
 
-@pytest.mark.parametrize("name", envs.TASK_NAMES)
+@pytest.mark.parametrize("name", envs.task_names())
 @pytest.mark.parametrize("seed", [0, 42])
 def test_ml1_task_vectors_equal_metaworld(name, seed):
-    with np.load(DATA / "tasksets.npz") as sets:
-        train, test = sets[f"ML1/{name}/seed{seed}/train"], sets[f"ML1/{name}/seed{seed}/test"]
-    task_set = benchmarks.ml1(name, seed)
+    train, test = (recorded_task_vectors(f"ML1/{name}/seed{seed}/{split}") for split in ("train", "test"))
+    task_set = task_sets.ml1(name, seed)
     k = len(registry.family_class(name).rand_low)
     np.testing.assert_allclose(np.asarray(task_set.train_tasks.rand_vec)[:, :k], train, atol=1e-7)
     np.testing.assert_allclose(np.asarray(task_set.test_tasks.rand_vec)[:, :k], test, atol=1e-7)
@@ -133,12 +150,12 @@ def test_ml10_task_vectors_equal_metaworld():
         vectors = {
             split: {name: sets[f"ML10/seed{seed}/{split}/{name}"] for name in recorded[split]} for split in ("train", "test")
         }
-    task_set = benchmarks.get("ML10", seed)
+    task_set = task_sets.get("ML10", seed)
     for split in ("train", "test"):
         assert list(task_set.families(split)) == recorded[split]
         tasks = task_set.tasks(split)
-        rand_vec = np.asarray(tasks.rand_vec).reshape(len(recorded[split]), benchmarks.N_GOALS, -1)
-        family = np.asarray(tasks.family).reshape(len(recorded[split]), benchmarks.N_GOALS)
+        rand_vec = np.asarray(tasks.rand_vec).reshape(len(recorded[split]), task_sets.N_GOALS, -1)
+        family = np.asarray(tasks.family).reshape(len(recorded[split]), task_sets.N_GOALS)
         for i, name in enumerate(recorded[split]):
             k = len(registry.family_class(name).rand_low)
             assert (family[i] == registry.family_index(name)).all()

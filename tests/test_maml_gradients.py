@@ -10,12 +10,14 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+import envs.task_sets
+from envs import layout
 from mjx_maml import advantages, losses
 from mjx_maml.agents.maml import MAMLConfig, MAMLLearner
 from mjx_maml.normalization import ObsStats
 from mjx_maml.policy import gaussian_log_prob
 from mjx_maml.rollout import rollout
-from tests import pointmass
+from tests import pointmass  # noqa: F401  (registers the task set "test:pointmass")
 
 sg = jax.lax.stop_gradient
 
@@ -26,10 +28,10 @@ CONFIG = MAMLConfig(
 
 
 def learner_for(estimator: str, first_order: bool = False):
-    suite = pointmass.SUITES["test:pointmass"](0)
-    env = suite.make_env(suite.task_set.train_families, 4)
+    task_set = envs.task_sets.get("test:pointmass", 0)
+    env = task_set.make_env(task_set.train_families, 4)
     config = dataclasses.replace(CONFIG, estimator=estimator, first_order=first_order)
-    return suite, env, MAMLLearner(config, env, suite.task_set)
+    return task_set, env, MAMLLearner(config, env, task_set)
 
 
 def cast(dtype):
@@ -39,11 +41,11 @@ def cast(dtype):
 @functools.cache
 def frozen_data():
     """theta0 (float64) and pre-/post-adaptation data rolled out with theta0 and phi_lvc(theta0)."""
-    suite, env, learner = learner_for("lvc")
+    task_set, env, learner = learner_for("lvc")
     f32, f64 = cast(jnp.float32), cast(jnp.float64)
     theta = f64(learner.init(jax.random.PRNGKey(3)).params)
-    tasks = suite.task_set.sample(jax.random.PRNGKey(4), "train", 2)
-    env_tasks = jax.tree.map(lambda x: jnp.repeat(x, 2, axis=0), tasks)
+    tasks = task_set.sample(jax.random.PRNGKey(4), "train", 2)
+    env_tasks = layout.repeat_episodes(tasks, 2)
     per_task = lambda p: jax.tree.map(lambda x: jnp.broadcast_to(x, (2,) + x.shape), p)
 
     def adv_of(traj):
@@ -196,9 +198,9 @@ def test_meta_gradient_matches_finite_differences_for_the_inner_step_variants(ch
     (each on its own data), and through the observation standardisation (fixed statistics)."""
     with jax.enable_x64(True):
         theta, (inner, inner_adv, post, post_adv) = frozen_data()
-        suite = pointmass.SUITES["test:pointmass"](0)
+        task_set = envs.task_sets.get("test:pointmass", 0)
         config = dataclasses.replace(CONFIG, **changes)
-        learner = MAMLLearner(config, suite.make_env(suite.task_set.train_families, 4), suite.task_set)
+        learner = MAMLLearner(config, task_set.make_env(task_set.train_families, 4), task_set)
         if config.adapt_steps == 2:  # the second step fitted on other (here: the post-adaptation) data
             inner, inner_adv = jax.tree.map(lambda a, b: jnp.concatenate([a, b[None]]), (inner, inner_adv), (post, post_adv))
         stats = None
@@ -216,8 +218,8 @@ def test_meta_gradient_reaches_learned_inner_step_sizes():
     """Meta-SGD: the meta-gradient w.r.t. the per-parameter step sizes matches finite differences."""
     with jax.enable_x64(True):
         theta, data = frozen_data()
-        suite = pointmass.SUITES["test:pointmass"](0)
-        learner = MAMLLearner(dataclasses.replace(CONFIG, learn_inner_lr=True), suite.make_env(("reach",), 4), suite.task_set)
+        task_set = envs.task_sets.get("test:pointmass", 0)
+        learner = MAMLLearner(dataclasses.replace(CONFIG, learn_inner_lr=True), task_set.make_env(("reach",), 4), task_set)
         lrs0 = jax.tree.map(lambda x: jnp.full_like(x, CONFIG.inner_lr), theta)
         loss = jax.jit(lambda lrs: learner.meta_loss(theta, *data, inner_lrs=lrs))
         grad = jax.jit(jax.grad(loss))(lrs0)

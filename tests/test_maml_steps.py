@@ -12,7 +12,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjx_maml import losses, suites
+from mjx_maml import losses
 from mjx_maml.agents.maml import MAMLConfig
 from mjx_maml.normalization import ObsStats
 from mjx_maml.policy import GaussianMLP, Policy
@@ -20,6 +20,7 @@ from mjx_maml.rollout import Trajectory
 from mjx_maml.train import TrainConfig, train
 from mjx_maml.trpo import conjugate_gradient, trpo_step
 from mjx_maml.updates import make_kl_update
+from tests import pointmass  # noqa: F401  (registers the task set "test:pointmass")
 
 
 def toy_task(seed=0, episodes=3, horizon=20):
@@ -107,11 +108,6 @@ def test_obs_stats_merge_batches_exactly_like_one_pass():
 
 TINY = MAMLConfig(meta_batch_size=2, episodes_per_task=2, horizon=6, hidden_sizes=(4,), normalize_obs=True,
                   inner_lr=0.1, ppo_epochs=1, output_init_scale=0.01)
-
-
-@pytest.fixture(autouse=True)
-def pointmass_suite(monkeypatch):
-    monkeypatch.setenv(suites.SUITE_MODULES_VAR, "tests.pointmass")
 
 
 def restored(out):

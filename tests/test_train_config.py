@@ -12,7 +12,8 @@ import jax
 import jax.numpy as jnp
 import pytest
 
-from mjx_maml import suites
+import envs.task_sets
+from tests import pointmass  # noqa: F401  (registers the task set "test:pointmass")
 from mjx_maml.checkpoint import Checkpointer
 from mjx_maml.normalization import ObsStats
 from mjx_maml.agents.maml import MAMLConfig, TrainState
@@ -52,31 +53,23 @@ def test_train_config_rejects_non_positive(field):
         TrainConfig(**{field: 0})
 
 
-def test_unknown_task_set(monkeypatch):
-    monkeypatch.setenv(suites.SUITE_MODULES_VAR, "tests.pointmass")
+def test_unknown_task_set():
     with pytest.raises(ValueError, match="'ML7:nope'"):
-        suites.resolve("ML7:nope", 0)
+        envs.task_sets.get("ML7:nope", 0)
 
 
 @pytest.fixture(scope="module")
 def finished_run(tmp_path_factory):
     """A 2-iteration point-mass run with checkpoints at 1 and 2."""
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv(suites.SUITE_MODULES_VAR, "tests.pointmass")
-        out = tmp_path_factory.mktemp("run") / "out"
-        config = TrainConfig(task_set="test:pointmass", iterations=2, checkpoint_every=1, out_dir=out, maml=TINY)
-        train(config)
-        yield config
+    out = tmp_path_factory.mktemp("run") / "out"
+    config = TrainConfig(task_set="test:pointmass", iterations=2, checkpoint_every=1, out_dir=out, maml=TINY)
+    train(config)
+    return config
 
 
 def copy_run(config: TrainConfig, tmp_path: Path, **changes) -> TrainConfig:
     shutil.copytree(config.out_dir, tmp_path / "out")
     return dataclasses.replace(config, out_dir=tmp_path / "out", **changes)
-
-
-@pytest.fixture(autouse=True)
-def pointmass_suite(monkeypatch):
-    monkeypatch.setenv(suites.SUITE_MODULES_VAR, "tests.pointmass")
 
 
 def test_refuses_to_overwrite_a_run(finished_run):

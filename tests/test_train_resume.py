@@ -13,7 +13,7 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 ARGS = [
-    "--task-set", "test:pointmass", "--seed", "7", "--iterations", "60", "--checkpoint-every", "5",
+    "--imports", "tests.pointmass", "--task-set", "test:pointmass", "--seed", "7", "--iterations", "60", "--checkpoint-every", "5",
     "--meta-batch-size", "2", "--episodes-per-task", "2", "--horizon", "10", "--hidden-sizes", "8",
 ]
 
@@ -22,7 +22,6 @@ def env_vars(cache_dir: Path) -> dict[str, str]:
     return {
         **os.environ,
         "PYTHONPATH": str(REPO),
-        "MJX_MAML_SUITES": "tests.pointmass",
         "JAX_PLATFORMS": "cpu",
         "JAX_COMPILATION_CACHE_DIR": str(cache_dir),
         "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS": "0",

@@ -11,9 +11,9 @@ retaining walls), so the hand and fingers have no pair with the hoop; its pole i
 import jax.numpy as jnp
 
 from envs import rewards, scene
-from envs.base import SawyerEnv
+from envs.sawyer import SawyerEnv
+from envs.registry import register
 
-OBJ_QPOS = 9  # start of the ball's free joint
 TARGET_RADIUS = 0.08
 BALL_Z = 0.03  # Meta-World's init_config obj_init_pos z (the task vector's z is ignored)
 HOOP_OFFSET = (0.0, -0.083, 0.25)  # goal site (rim centre) = basket_goal + this
@@ -52,6 +52,7 @@ BASKETBALL_BODIES = WALLS + f"""
 HOOP_GEOMS = ("backboard", "rim_front", "rim_back", "rim_left", "rim_right")
 
 
+@register
 class BasketballV3(SawyerEnv):
     name = "basketball-v3"
     rand_low = (-0.1, 0.6, 0.0299, -0.1, 0.85, 0.0)
@@ -67,7 +68,8 @@ class BasketballV3(SawyerEnv):
 
     def layout(self, rand_vec, settled_qpos):
         obj_init = jnp.array([rand_vec[0], rand_vec[1], BALL_Z])
-        qpos = settled_qpos.at[OBJ_QPOS : OBJ_QPOS + 3].set(obj_init)
+        ball = self.qpos_address("objjoint")  # the ball's free joint
+        qpos = settled_qpos.at[ball : ball + 3].set(obj_init)
         basket = rand_vec[3:6]
         episode = {"target_pos": basket + jnp.array(HOOP_OFFSET), "obj_init_pos": obj_init}
         return qpos, {"basket_goal": basket}, episode

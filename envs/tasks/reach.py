@@ -3,12 +3,12 @@
 import jax.numpy as jnp
 
 from envs import rewards
-from envs.tasks import _objects
+from envs.objects.cylinder import CylinderEnv
+from envs.registry import register
 
-OBJ_QPOS = slice(9, 16)  # the distractor cylinder's free joint
 
-
-class ReachV3(_objects.CylinderEnv):
+@register
+class ReachV3(CylinderEnv):
     name = "reach-v3"
     rand_low = (-0.1, 0.6, 0.02, -0.1, 0.8, 0.05)
     rand_high = (0.1, 0.7, 0.02, 0.1, 0.9, 0.3)
@@ -17,7 +17,8 @@ class ReachV3(_objects.CylinderEnv):
 
     def layout(self, rand_vec, settled_qpos):
         obj = rand_vec[0:3]
-        qpos = settled_qpos.at[OBJ_QPOS.start : OBJ_QPOS.start + 3].set(obj)
+        cylinder = self.qpos_address("objjoint")  # the distractor cylinder
+        qpos = settled_qpos.at[cylinder : cylinder + 3].set(obj)
         return qpos, {}, {"target_pos": rand_vec[3:6], "obj_init_pos": obj}
 
     def reward(self, obs, action, live, episode):

@@ -9,9 +9,9 @@ the fingers touch the cube (success comes while the cube is still held, above th
 import jax.numpy as jnp
 
 from envs import rewards, scene
-from envs.base import SawyerEnv, scipy_quat_from_matrix
+from envs.sawyer import SawyerEnv
+from envs.registry import register
 
-OBJ_QPOS = 9  # start of the cube's free joint
 TARGET_RADIUS = 0.05
 GOAL_HEIGHT = 0.3  # the goal site above the shelf body: shelf = task goal - (0, 0, 0.3)
 
@@ -37,6 +37,7 @@ SHELF_BODIES = f"""
 """
 
 
+@register
 class ShelfPlaceV3(SawyerEnv):
     name = "shelf-place-v3"
     rand_low = (-0.1, 0.5, 0.019, -0.1, 0.8, 0.299)
@@ -51,15 +52,15 @@ class ShelfPlaceV3(SawyerEnv):
 
     def layout(self, rand_vec, settled_qpos):
         # The task vector's cube z is ignored: the cube keeps its settled height (and orientation).
-        obj_init = jnp.array([rand_vec[0], rand_vec[1], settled_qpos[OBJ_QPOS + 2]])
-        qpos = settled_qpos.at[OBJ_QPOS : OBJ_QPOS + 3].set(obj_init)
+        cube = self.qpos_address("objjoint")
+        obj_init = jnp.array([rand_vec[0], rand_vec[1], settled_qpos[cube + 2]])
+        qpos = settled_qpos.at[cube : cube + 3].set(obj_init)
         target = rand_vec[3:6]
         shelf = target - jnp.array([0.0, 0.0, GOAL_HEIGHT])
         return qpos, {"shelf": shelf}, {"target_pos": target, "obj_init_pos": obj_init}
 
     def object_pose(self, data):
-        body, geom = self.mj_model.body("obj").id, self.mj_model.geom("objGeom").id
-        return data.xpos[body], scipy_quat_from_matrix(data.geom_xmat[geom].reshape(3, 3))
+        return self.body_and_geom_pose(data, "obj", "objGeom")
 
     def reward(self, obs, action, live, episode):
         obj, tcp, target, obj_init = obs[4:7], live["tcp"], episode["target_pos"], episode["obj_init_pos"]

@@ -4,9 +4,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from envs import rewards, scene
-from envs.base import SawyerEnv, scipy_quat_from_matrix
+from envs.sawyer import SawyerEnv
+from envs.registry import register
 
-OBJ_QPOS = 9  # start of the cube's free joint
 HOLE_CENTRE = (0.0, 0.84, 0.02)
 
 CUBE_BODY = """
@@ -21,6 +21,7 @@ CUBE_BODY = """
 TABLE_PIECES = ("slab_front", "slab_left", "slab_right", "slab_back", "hole_floor")
 
 
+@register
 class SweepIntoV3(SawyerEnv):
     name = "sweep-into-v3"
     rand_low = (-0.1, 0.6, 0.02, -0.001, 0.8399, 0.0199)
@@ -45,14 +46,14 @@ class SweepIntoV3(SawyerEnv):
 
     def layout(self, rand_vec, settled_qpos):
         # The cube settles from its MJCF pose (z 0.02, inside the 5 cm slab) up onto the surface.
-        z_rest = settled_qpos[OBJ_QPOS + 2]
+        cube = self.qpos_address("objjoint")
+        z_rest = settled_qpos[cube + 2]
         obj_init = jnp.array([rand_vec[0], rand_vec[1], z_rest])
-        qpos = settled_qpos.at[OBJ_QPOS : OBJ_QPOS + 3].set(obj_init)
+        qpos = settled_qpos.at[cube : cube + 3].set(obj_init)
         return qpos, {}, {"target_pos": jnp.array(HOLE_CENTRE), "obj_init_pos": obj_init}
 
     def object_pose(self, data):
-        body, geom = self.mj_model.body("obj").id, self.mj_model.geom("objGeom").id
-        return data.xpos[body], scipy_quat_from_matrix(data.geom_xmat[geom])
+        return self.body_and_geom_pose(data, "obj", "objGeom")
 
     def reward(self, obs, action, live, episode):
         obj, tcp, obj_init = obs[4:7], live["tcp"], episode["obj_init_pos"]
