@@ -34,35 +34,59 @@ CHANGES = {
     "outer": ["--outer-step", "trpo"],
     "norm": ["--normalize-obs", "--output-init-scale", "0.01"],
     "baseline": ["--baseline", "linear_std"],
+    "std": ["--init-log-std", "-0.7"],
 }
-ARMS = {"paper": [], **CHANGES, "all": [a for change in CHANGES.values() for a in change]}
+ALL = [a for change in CHANGES.values() for a in change]
+ARMS = {"paper": [], **CHANGES, "all": ALL}
+# Variations of "all" (the search for the default configuration; not part of the ablation table).
+VARIANTS = {
+    "all-e10": ALL + ["--episodes-per-task", "10"],
+    "all-holdout": ALL + ["--baseline-holdout"],
+    "all-std03": ALL + ["--init-log-std", "-1.2"],
+    "all-adam": [a for k, c in CHANGES.items() if k != "outer" for a in c],
+    "all-ppo5": ALL + ["--outer-step", "ppo", "--outer-epochs", "5", "--outer-lr", "0.001", "--outer-kl-stop", "0.02"],
+    "all-kl": ALL + ["--inner-step", "kl", "--inner-kl-target", "0.05"],
+    "all-metasgd": ALL + ["--learn-inner-lr"],
+    "all-k2": ALL + ["--adapt-steps", "2"],
+    "all-time": ALL + ["--baseline", "time"],
+    "all-lr03": ALL + ["--inner-lr", "0.3"],
+}
+ARMS.update(VARIANTS)
 ARM_HELP = {
     "paper": "the seed paper's Table I (train --preset paper)",
     "inner": "inner step: lr 0.1, one SGD step (ProMP / garage / learn2learn)",
     "outer": "outer step: TRPO, KL 0.01, CG through the inner update, line search",
     "norm": "observation standardisation + mean head initialised at 0.01 scale",
     "baseline": "linear baseline on standardised features, ridge 0.1 x samples",
+    "std": "initial action std 0.5 (log-std -0.7) instead of 1",
     "all": "every change above together",
+    **{name: "a variation of all" for name in VARIANTS},
 }
-__doc__ += "\n".join(f"  {name:<9} {ARM_HELP[name]}: {' '.join(args) or '(none)'}" for name, args in ARMS.items()) + "\n"
+__doc__ += "\n".join(f"  {name:<11} {ARM_HELP[name]}: {' '.join(args) or '(none)'}" for name, args in ARMS.items()) + "\n"
 
 
 def job_dir(out: Path, task: str, arm: str, seed: int) -> Path:
     return out / task / arm / f"seed{seed}"
 
 
-def run_job(out: Path, task: str, arm: str, seed: int, cores: list[int], args) -> dict:
-    """Trains (or resumes) one job and evaluates it; returns a status line's fields."""
+def run_job(out: Path, task: str, arm: str, seed: int, slot: list[int] | str, args) -> dict:
+    """Trains (or resumes) one job and evaluates it in its slot (a list of cores to pin a CPU job to,
+    or "gpu"); returns a status line's fields."""
     run = job_dir(out, task, arm, seed)
     if (run / "eval" / "eval.json").exists():
         return {"job": str(run), "status": "done before"}
+    cores = [] if slot == "gpu" else slot
     pin = ["taskset", "-c", ",".join(map(str, cores))] if cores else []
-    env = {**os.environ, "PYTHONUNBUFFERED": "1", "JAX_PLATFORMS": "cpu"}
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    if slot == "gpu":  # several jobs share the GPU
+        env["XLA_PYTHON_CLIENT_MEM_FRACTION"] = f"{0.8 / max(args.gpu_jobs, 1):.3f}"
+    else:
+        env["JAX_PLATFORMS"] = "cpu"
     resume = ["--resume"] if (run / "checkpoints").exists() else []
     train = [*pin, sys.executable, "-m", "mjx_maml.train", "--preset", "paper", *SIZE, *ARMS[arm],
              "--task-set", f"ML1:{task}", "--seed", str(seed), "--iterations", str(args.iterations),
              "--checkpoint-every", "10", "--out-dir", str(run), "--cpu-devices", str(len(cores) or 1), *resume]
-    evaluate = [*pin, sys.executable, "-m", "mjx_maml.evaluate", "--run-dir", str(run), "--variants", "50",
+    evaluate = [*pin, sys.executable, "-m", "mjx_maml.evaluate", "--run-dir", str(run), "--variants", str(args.eval_variants),
                 "--adapt-steps", str(args.adapt_steps), "--report-steps", "0", "1", str(args.adapt_steps), "--no-baseline",
                 "--seed", str(seed)]
     run.parent.mkdir(parents=True, exist_ok=True)
@@ -85,13 +109,16 @@ def run_job(out: Path, task: str, arm: str, seed: int, cores: list[int], args) -
 
 def run(args) -> None:
     args.deadline = time.time() + args.time_budget if args.time_budget else math.inf
-    jobs = [(t, a, s) for t in args.tasks for a in args.arms for s in args.seeds]
+    # Seed-major: the first jobs of every arm compile its programs, later seeds load them from the cache.
+    jobs = [(t, a, s) for s in args.seeds for t in args.tasks for a in args.arms]
     per = args.cores_per_job
-    free = [list(range(i * per, (i + 1) * per)) for i in range(args.jobs)] if per else [[] for _ in range(args.jobs)]
-    with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
+    free: list = ["gpu"] * args.gpu_jobs
+    free += [list(range(i * per, (i + 1) * per)) for i in range(args.jobs)] if per else [[] for _ in range(args.jobs)]
+    slots = len(free)
+    with concurrent.futures.ThreadPoolExecutor(slots) as pool:
         pending = {}
         for job in jobs:
-            while len(pending) >= args.jobs:
+            while len(pending) >= slots:
                 done, _ = concurrent.futures.wait(pending, return_when=concurrent.futures.FIRST_COMPLETED)
                 for f in done:
                     free.append(pending.pop(f))
@@ -176,7 +203,9 @@ def main(argv: list[str] | None = None) -> None:
     r.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     r.add_argument("--iterations", type=int, default=100, help="meta-iterations per job (12 000 env steps each)")
     r.add_argument("--adapt-steps", type=int, default=5, help="K, fresh-data adaptation steps at meta-test")
-    r.add_argument("--jobs", type=int, default=1, help="jobs at a time")
+    r.add_argument("--jobs", type=int, default=1, help="CPU jobs at a time")
+    r.add_argument("--gpu-jobs", type=int, default=0, help="jobs at a time on the GPU, besides the CPU jobs")
+    r.add_argument("--eval-variants", type=int, default=50, help="test goals per task at meta-test (50: all of Meta-World's)")
     r.add_argument("--cores-per-job", type=int, default=0, help="pin each job to this many cores (0: no pinning, 1 device)")
     r.add_argument("--time-budget", type=float, default=0, help="seconds; jobs stop (resumably) at the budget (0: none)")
     s = sub.add_parser("summarize", help="the table of every finished job")

@@ -198,9 +198,11 @@ class MAMLLearner:
         Args:
           theta: the meta-params (no task axis).
           inner: Trajectory (K, N, E, T, ...): the data step k was fitted on; inner_adv (K, N, E, T).
-          inner_lrs: step sizes (default: `inner_lr` everywhere); obs_stats: the frozen statistics.
+          inner_lrs: Meta-SGD's step sizes (`learn_inner_lr`; default: `inner_lr` everywhere);
+            obs_stats: the frozen statistics (`normalize_obs`).
         """
-        inner_lrs = jax.tree.map(lambda x: jnp.full_like(x, self.config.inner_lr), theta) if inner_lrs is None else inner_lrs
+        if inner_lrs is None and self.config.learn_inner_lr:
+            inner_lrs = jax.tree.map(lambda x: jnp.full_like(x, self.config.inner_lr), theta)
         update, init_opt = self.inner_update(self.acting_policy(obs_stats), inner_lrs)
 
         def adapt_one(traj, adv):
@@ -284,7 +286,7 @@ class MAMLLearner:
         params, inner_lrs = self._split_meta(meta, inner_lrs)
         return params, inner_lrs, opt_state, {"outer_loss": loss[0], "grad_norm": grad_norm[0], "outer_steps": taken}
 
-    def diagnostics(self, theta, new_theta, inner_lrs, pre, pre_adv, phi, post, obs_stats) -> dict[str, jax.Array]:
+    def diagnostics(self, theta, new_theta, pre, pre_adv, phi, post, obs_stats) -> dict[str, jax.Array]:
         """One device's per-task diagnostics of an iteration (averaged over devices by the caller).
 
         `inner_kl` (N,): KL(pi_theta || pi_phi_K) on each task's pre-adaptation observations;
@@ -340,7 +342,7 @@ class MAMLLearner:
         )
         new_stats = stats.update(pre.obs, BATCH_AXIS) if c.normalize_obs else stats
 
-        diag = self.diagnostics(params, new_params, inner_lrs, pre, advs[0], phi, post, stats)
+        diag = self.diagnostics(params, new_params, pre, advs[0], phi, post, stats)
         pre_return, pre_success = episode_stats(pre)
         post_return, post_success = episode_stats(post)
         metrics = {
