@@ -16,51 +16,15 @@ weaker baseline. `optimizer="sgd"` uses `optax.sgd(lr)`, i.e. exactly MAML's inn
 
 from __future__ import annotations
 
-import dataclasses
-from typing import Any, Literal
+from typing import Any
 
 import jax
 import optax
 
 from mjx_maml import losses
+from mjx_maml.baseline_config import OPTIMIZERS, Optimizer, PPOConfig  # noqa: F401  (re-exported)
 from mjx_maml.policy import Policy
 from mjx_maml.updates import Update, make_update
-
-Optimizer = Literal["adam", "sgd"]
-OPTIMIZERS: tuple[str, ...] = ("adam", "sgd")
-
-
-@dataclasses.dataclass(frozen=True)
-class PPOConfig:
-    """The from-scratch PPO baseline.
-
-    Attributes:
-      steps: update counts to report (the table's "PPO <s> steps" rows); max(steps) updates are run.
-      optimizer: "adam" (Adam, as PPO is run from scratch) or "sgd" (MAML's inner SGD step).
-      lr: the optimiser's step size.
-      variants: variants per family trained (the first ones of the evaluated set; 0: all of them).
-        PPO's 500 sequential updates cost ~100x MAML's adaptation, so on a CPU fewer variants keep
-        the baseline affordable (its intervals widen accordingly).
-    """
-
-    steps: tuple[int, ...] = (5, 500)
-    optimizer: Optimizer = "adam"
-    lr: float = 3e-4
-    variants: int = 0
-
-    def __post_init__(self):
-        if not self.steps or any(not isinstance(s, int) or s < 0 for s in self.steps):
-            raise ValueError(f"ppo steps must be a non-empty tuple of integers >= 0; got {self.steps!r}")
-        if self.optimizer not in OPTIMIZERS:
-            raise ValueError(f"unknown ppo optimizer {self.optimizer!r}; allowed: {', '.join(OPTIMIZERS)}")
-        if not self.lr > 0:
-            raise ValueError(f"ppo lr must be > 0; got {self.lr!r}")
-        if not isinstance(self.variants, int) or self.variants < 0:
-            raise ValueError(f"ppo variants must be >= 0 (0: all); got {self.variants!r}")
-
-    @property
-    def n_updates(self) -> int:
-        return max(self.steps)
 
 
 def make_optimizer(config: PPOConfig) -> optax.GradientTransformation:

@@ -4,6 +4,8 @@ A protocol object has a `name`, `updates` (K, the adaptation updates it needs), 
 95 % intervals are computed), `plan(task_set, seed, episodes, horizon, run_config) -> Plan` (episodes
 and horizon 0: the protocol's defaults, which may be the run's own) and
 `summarise(curve, step, families) -> {"success" | "return": {family | "all": Estimate}}`.
+Each protocol extends its settings dataclass (`mjx_maml.protocol_config`: fields, validation, `updates`,
+`name`, `summary`, `intervals`), which the command line parses before JAX starts.
 
 - `VariantsProtocol` ("variants"): N test variants per family (`TaskSet.sample(rng, "test", N)`),
   K updates. Success of a variant = success at any step of its deterministic episode; rates get
@@ -22,7 +24,7 @@ and horizon 0: the protocol's defaults, which may be the run's own) and
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, ClassVar
+from typing import Any
 
 import jax
 import numpy as np
@@ -30,6 +32,7 @@ import numpy as np
 from envs import layout
 from mjx_maml import stats
 from mjx_maml.adaptation import Curve
+from mjx_maml.protocol_config import MetaWorldSettings, VariantsSettings
 
 Summary = dict[str, dict[str, stats.Estimate]]
 
@@ -56,26 +59,8 @@ class Plan:
         return dataclasses.replace(self, tasks=layout.pick_variants(self.tasks, n_families, index), per_family=n)
 
 
-@dataclasses.dataclass(frozen=True)
-class VariantsProtocol:
-    """N unseen test variants per family, K fresh-data adaptation updates."""
-
-    variants: int = 30
-    adapt_steps: int = 5
-
-    name: ClassVar[str] = "variants"
-    summary: ClassVar[str] = "N unseen test variants per family, K fresh-data updates, Wilson / Student-t intervals over variants"
-    intervals: ClassVar[dict[str, str]] = {"success": "Wilson score over variants", "return": "Student t over variants"}
-
-    def __post_init__(self):
-        if not isinstance(self.variants, int) or self.variants <= 0:
-            raise ValueError(f"variants (N) must be a positive integer; got {self.variants!r}")
-        if not isinstance(self.adapt_steps, int) or self.adapt_steps < 0:
-            raise ValueError(f"adapt_steps (K) must be an integer >= 0; got {self.adapt_steps!r}")
-
-    @property
-    def updates(self) -> int:
-        return self.adapt_steps
+class VariantsProtocol(VariantsSettings):
+    """N unseen test variants per family, K fresh-data adaptation updates (settings: `VariantsSettings`)."""
 
     def plan(self, task_set: Any, seed: int, episodes: int, horizon: int, run_config: Any) -> Plan:
         """`variants` test tasks per family; episodes and horizon default (0) to the run's."""
@@ -93,41 +78,8 @@ class VariantsProtocol:
         return out
 
 
-@dataclasses.dataclass(frozen=True)
-class MetaWorldProtocol:
-    """Meta-World's meta-learning evaluation settings (defaults: its `metalearning_evaluation`).
-
-    Attributes:
-      num_evals: evaluation rounds, each on a fresh goal per sub-env.
-      meta_batch_size: sub-envs over all test families (Meta-World's test vector env).
-      total_tasks_per_cls: test goals per family dealt over its sub-envs.
-      adaptation_steps: inner updates per round (K).
-      adaptation_episodes: stochastic episodes per sub-env and update.
-      evaluation_episodes: deterministic episodes counted per family and round.
-      horizon: env steps per episode (Meta-World's max_path_length); --horizon overrides it.
-    """
-
-    num_evals: int = 10
-    meta_batch_size: int = 20
-    total_tasks_per_cls: int = 40
-    adaptation_steps: int = 1
-    adaptation_episodes: int = 10
-    evaluation_episodes: int = 3
-    horizon: int = 500
-
-    name: ClassVar[str] = "metaworld"
-    summary: ClassVar[str] = "Meta-World's metalearning_evaluation (10 rounds, 20 sub-envs, 1 update of 10 episodes)"
-    intervals: ClassVar[dict[str, str]] = {"success": "Student t over evaluation rounds", "return": "Student t over evaluation rounds"}
-
-    def __post_init__(self):
-        for f in dataclasses.fields(self):
-            value = getattr(self, f.name)
-            if not isinstance(value, int) or value <= 0:
-                raise ValueError(f"metaworld.{f.name} must be a positive integer; got {value!r}")
-
-    @property
-    def updates(self) -> int:
-        return self.adaptation_steps
+class MetaWorldProtocol(MetaWorldSettings):
+    """Meta-World's meta-learning evaluation (settings and defaults: `MetaWorldSettings`)."""
 
     def plan(self, task_set: Any, seed: int, episodes: int, horizon: int, run_config: Any) -> Plan:
         """Meta-World's dealing of test goals, `adaptation_episodes` per update (`episodes` is not
@@ -159,7 +111,7 @@ class MetaWorldProtocol:
         return out
 
 
-def metaworld_indices(rng: np.random.Generator, n_families: int, protocol: MetaWorldProtocol, pool_size: int) -> np.ndarray:
+def metaworld_indices(rng: np.random.Generator, n_families: int, protocol: MetaWorldSettings, pool_size: int) -> np.ndarray:
     """(F, R * S) variant indices: round r, sub-env j at column r * S + j (Meta-World's task dealing).
 
     Sub-env j of a family holds goals tasks[j::S] of its first `total_tasks_per_cls`; each round it takes
