@@ -1,0 +1,94 @@
+"""What the command lines (`train`, `evaluate`) share: their --help listings, the quiet import of the
+envs, progress lines and error exits.
+
+A plain-Python module: the commands parse their arguments (and answer `--help`) before anything
+imports JAX, MJX or the envs.
+
+Output conventions: progress, warnings and errors go to stderr as `<prog>: ...` lines; results (the
+evaluation's table, the final `done: ...` summary line) go to stdout. Exit codes: 0 success (also a
+resume with nothing left to do), 2 a bad command line, config, path or run directory (reported
+before any computation where it can be), 1 a run that started and then failed (a non-finite loss,
+gradient, metric or parameter during training).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+import sys
+import textwrap
+from collections.abc import Mapping
+
+# The Meta-World v3 task families the envs implement (`envs.TASK_NAMES`, listed here so that --help
+# needs no import of the envs; tests/test_faults.py checks that the two agree).
+META_WORLD_TASKS: tuple[str, ...] = (
+    "reach-v3", "push-v3", "sweep-into-v3", "handle-pull-v3", "drawer-close-v3", "pick-place-v3", "door-open-v3",
+    "drawer-open-v3", "button-press-v3", "window-open-v3", "sweep-v3", "coffee-push-v3", "button-press-topdown-v3",
+    "lever-pull-v3", "door-close-v3", "peg-insert-side-v3", "basketball-v3", "shelf-place-v3",
+)
+# `envs.benchmarks.get` names, one line each.
+TASK_SETS: dict[str, str] = {
+    "ML1:<task>": "Meta-World ML1: one family, 50 train goals (seed) and 50 test goals (seed + 1), goal hidden",
+    "MT1:<task>": "Meta-World MT1: one family, 50 goals, goal observable (tested on the train goals)",
+    "ML10": "Meta-World ML10: 10 train families, 5 unseen test families, goal hidden",
+    "MT10": "Meta-World MT10: 10 families, goal observable (not available yet: window-close-v3 is not implemented)",
+    "PAPER": "the paper's: 10 train families; test push, handle-pull (new goals), drawer-close, sweep-into",
+}
+SUITES_NOTE = "more task sets come from the modules named in MJX_MAML_SUITES (e.g. tests.pointmass: test:pointmass)"
+
+# mujoco.mjx prints these two lines (to stdout, with `print`) on import when warp-lang is missing;
+# they matter only to the warp backend, which MJX uses only where MJX_GPU_DEFAULT_WARP=true asks for it
+# (the envs never pass impl="warp").
+WARP_NOTICES: tuple[str, ...] = ("Failed to import warp:", "Failed to import mujoco_warp:")
+
+
+def listing(title: str, entries: Mapping[str, str]) -> str:
+    """`title:` and one aligned `  name  summary` line per entry, for a --help description."""
+    width = max(map(len, entries))
+    return f"{title}:\n" + "\n".join(f"  {name:<{width}}  {summary}" for name, summary in entries.items())
+
+
+def task_sets_help() -> str:
+    """The --task-set listing: Meta-World's task sets and families, one line each."""
+    tasks = textwrap.fill(f"<task>: one of {', '.join(META_WORLD_TASKS)}", width=100, initial_indent="  ",
+                          subsequent_indent="    ", break_on_hyphens=False)
+    return f"{listing('Task sets (--task-set)', TASK_SETS)}\n{tasks}\n  ({SUITES_NOTE})"
+
+
+def warp_requested() -> bool:
+    """Whether MJX is asked to pick its warp backend (`MJX_GPU_DEFAULT_WARP=true`)."""
+    return os.environ.get("MJX_GPU_DEFAULT_WARP", "").lower() == "true"
+
+
+def import_mjx_quietly() -> None:
+    """Imports `mujoco.mjx` with its `Failed to import warp` notices dropped from stdout (other output
+    passes through), unless the warp backend is requested; a no-op once mujoco.mjx is imported."""
+    if "mujoco.mjx" in sys.modules or warp_requested():
+        return
+    captured = io.StringIO()
+    try:
+        with contextlib.redirect_stdout(captured):
+            import mujoco.mjx  # noqa: F401
+    finally:
+        kept = [line for line in captured.getvalue().splitlines(keepends=True) if not line.startswith(WARP_NOTICES)]
+        sys.stdout.write("".join(kept))
+
+
+def import_envs() -> None:
+    """Imports `envs` (which sets its XLA:CPU flags, so before JAX starts a backend) without MJX's
+    warp notice (`import_mjx_quietly`)."""
+    import_mjx_quietly()
+    import envs  # noqa: F401
+
+
+def status(prog: str, message: str) -> None:
+    """A progress or warning line `<prog>: message` on stderr."""
+    print(f"{prog}: {message}", file=sys.stderr, flush=True)
+
+
+def exit_with_error(prog: str, err: BaseException, code: int) -> None:
+    """Prints `<prog>: error: <err>` (one line) on stderr and exits with `code`; the traceback stays
+    in the exception chain."""
+    print(f"{prog}: error: {' '.join(str(err).splitlines())}", file=sys.stderr, flush=True)
+    raise SystemExit(code) from err
