@@ -64,11 +64,17 @@ class MetaLearner(Protocol):
 
 
 class Algorithm(NamedTuple):
-    """A registered algorithm: its config type, its learner's constructor and a one-line summary."""
+    """A registered algorithm: its config type, its learner's constructor and a one-line summary.
+
+    `settings_field` names the TrainConfig field (and config.json key) holding its settings; empty:
+    the algorithm's own name. A variant of an algorithm (e.g. the tests' fault-injecting wrapper of
+    MAML-PPO) reuses that algorithm's settings this way.
+    """
 
     config_type: type
     make_learner: Callable[..., MetaLearner]
     summary: str
+    settings_field: str = ""
 
 
 _ALGORITHMS: dict[str, Algorithm] = {}
@@ -94,6 +100,11 @@ def get_algorithm(name: str) -> Algorithm:
     if name not in _ALGORITHMS:
         raise ValueError(f"unknown algorithm {name!r}; registered: {', '.join(sorted(_ALGORITHMS))}")
     return _ALGORITHMS[name]
+
+
+def settings_field(name: str) -> str:
+    """The TrainConfig field (config.json key) holding the settings of the registered algorithm `name`."""
+    return get_algorithm(name).settings_field or name
 
 
 def algorithms() -> dict[str, Algorithm]:

@@ -2,8 +2,11 @@
 
 A run directory (written by `python -m mjx_maml.train`) holds `config.json` (the TrainConfig as JSON),
 `metrics.jsonl` and `checkpoints/`. `load_run` rebuilds the run's learner exactly as training built
-it (its algorithm, config and task set, on one device) and restores the newest checkpoint into the
-learner's state template.
+it (its algorithm, config and task set, on one device) and restores the newest checkpoint (or a chosen
+one) into the learner's state template. An unreadable newest checkpoint is refused, naming it and the
+newest readable one (an evaluation states which checkpoint it measured; it never falls back silently).
+
+`read_config` is plain Python (checks before JAX starts); `load_run` imports the heavy modules.
 """
 
 from __future__ import annotations
@@ -14,9 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from mjx_maml import suites
-from mjx_maml.checkpoint import Checkpointer
 from mjx_maml.extensions import import_modules
-from mjx_maml.learner import MetaLearner, get_algorithm
 
 
 @dataclasses.dataclass(frozen=True)
@@ -38,7 +39,7 @@ class Run:
     algorithm: str
     config: Any
     suite: suites.Suite
-    learner: MetaLearner
+    learner: Any  # a mjx_maml.learner.MetaLearner
     state: Any
     iteration: int
 
@@ -72,22 +73,27 @@ def read_config(run_dir: Path) -> dict:
     return saved
 
 
-def load_run(run_dir: Path) -> Run:
-    """Reads `run_dir`'s config.json, rebuilds its learner and restores its newest checkpoint.
+def load_run(run_dir: Path, step: int = 0) -> Run:
+    """Reads `run_dir`'s config.json, rebuilds its learner and restores checkpoint `step` (0: the newest).
 
     Raises:
-      ValueError: naming the run dir, config file or checkpoint that is missing, unreadable or corrupt.
+      ValueError: naming the run dir, config file or checkpoint that is missing, unreadable or corrupt
+        (for an unreadable newest checkpoint, also the newest readable one).
     """
+    from mjx_maml.checkpoint import CheckpointError, Checkpointer
+    from mjx_maml.learner import get_algorithm
+
     run_dir = Path(run_dir)
     saved = read_config(run_dir)
     import_modules(saved.get("imports", []))
     algorithm_name = saved.get("algorithm", "maml")
     algorithm = get_algorithm(algorithm_name)
+    settings_key = algorithm.settings_field or algorithm_name
     config_path = run_dir / "config.json"
     try:
-        config = config_from_json(algorithm.config_type, saved[algorithm_name])
+        config = config_from_json(algorithm.config_type, saved[settings_key])
     except (KeyError, TypeError) as err:
-        raise ValueError(f"{config_path} has no valid {algorithm_name!r} settings: {err!r}") from err
+        raise ValueError(f"{config_path} has no valid {settings_key!r} settings: {err!r}") from err
     checkpoints = run_dir / "checkpoints"
     if not checkpoints.is_dir():
         raise ValueError(f"run dir {run_dir} has no checkpoints ({checkpoints} is missing)")
@@ -95,8 +101,30 @@ def load_run(run_dir: Path) -> Run:
     families = tuple(suite.task_set.train_families)
     learner = algorithm.make_learner(config, suite.make_env(families, config.envs_per_family(1)), suite.task_set)
     checkpointer = Checkpointer(checkpoints)
+    context = f"evaluate {run_dir}"
     try:
-        state = checkpointer.restore_latest(learner.state_template(), context=f"evaluate {run_dir}")
+        if step:
+            if step not in checkpointer.steps():
+                raise ValueError(
+                    f"{context}: no checkpoint {step} in {checkpoints} (finalised: {checkpointer.steps() or 'none'})"
+                )
+            state = checkpointer.restore(step, learner.state_template(), context)
+        else:
+            try:
+                state = checkpointer.restore_latest(learner.state_template(), context)
+            except CheckpointError as err:
+                raise CheckpointError(f"{err}{readable_hint(checkpointer, learner, context)}", err.step) from err.__cause__
     finally:
         checkpointer.close()
     return Run(run_dir, saved["task_set"], saved["seed"], algorithm_name, config, suite, learner, state, int(state.iteration))
+
+
+def readable_hint(checkpointer: Any, learner: Any, context: str) -> str:
+    """'; checkpoint N is readable (--checkpoint N evaluates it)' for the newest readable older one, or ''."""
+    from mjx_maml.checkpoint import CheckpointError
+
+    try:
+        state, _ = checkpointer.restore_newest_readable(learner.state_template(), context)
+    except CheckpointError:
+        return "; no older checkpoint is readable either"
+    return f"; checkpoint {int(state.iteration)} is readable (--checkpoint {int(state.iteration)} evaluates it)"
