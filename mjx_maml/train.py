@@ -5,6 +5,30 @@ TensorBoard events in `tb/`, and orbax checkpoints in `checkpoints/` every --che
 iterations and at the end. `--resume` restores the newest checkpoint, truncates metrics.jsonl to
 its iteration and continues; with the same config the metrics match an uninterrupted run exactly
 (keys under `time/` are host wall-clock measurements and naturally differ).
+
+Failure modes (messages on stderr as `mjx_maml.train: error: ...`; exit codes in `mjx_maml.cli`):
+
+- Before anything heavy is imported or computed: a config value out of range or not finite, an
+  --out-dir that is a file, lies under a file or is not writable, an --out-dir that already holds a
+  run (without --resume), or a --resume whose config differs from the saved run's in a field that
+  changes the numbers (each such field named, nested ones dotted: `maml.outer_lr: saved 0.01, now
+  0.003`): exit code 2.
+- A resume with nothing left to do (--iterations at most the newest checkpoint's iteration) says so
+  and exits 0 without touching any file.
+- A resume restores the newest readable checkpoint: a newer one that cannot be read (a file
+  truncated, deleted or overwritten) is named in a one-line warning and set aside as
+  `checkpoints/<step>.unreadable`, and the run continues from the one before it (orbax keeps two);
+  it prints `resumed from checkpoint N (iteration N of M)`. If none is readable: exit code 2.
+- Every iteration, the metrics (host copies, fetched anyway) and the new train state (a jitted
+  finiteness check of its floating-point leaves: params and optimiser state) must be finite. The
+  first NaN or infinity stops the run before that iteration's metrics line or checkpoint is
+  written, with `iteration N: <quantity> is nan; ...` naming the newest checkpoint (the last good
+  one): exit code 1. metrics.jsonl therefore stays strict JSON (written with allow_nan=False).
+- A run ends with a `done: ...` line on stdout: iterations, the last iteration's post- and
+  pre-adaptation success and return, and where the outputs are.
+
+Heavy modules (JAX, the envs, orbax, TensorBoard) are imported only after the arguments are
+parsed, so `--help` answers at once.
 """
 
 from __future__ import annotations
@@ -12,24 +36,25 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
-import sys
 import time
 from pathlib import Path
 from typing import Any
 
-import envs  # noqa: F401  (sets XLA:CPU flags; must run before anything starts JAX's backends)
-import jax
-import numpy as np
 import tyro
-from tensorboardX import SummaryWriter
-from tqdm import tqdm
 
-from mjx_maml import suites
+from mjx_maml import cli, suites
 from mjx_maml.agents.maml_config import MAMLConfig
-from mjx_maml.checkpoint import Checkpointer
+from mjx_maml.checkpoint import finalised_steps
 from mjx_maml.extensions import import_modules
-from mjx_maml.learner import get_algorithm
-from mjx_maml.sharding import device_mesh
+from mjx_maml.outputs import atomic_write_text, prepare_output_dir
+from mjx_maml.validation import check_finite_fields, non_finite_items
+
+PROG = "mjx_maml.train"
+DESCRIPTION = (
+    "Meta-train a meta-RL algorithm (MAML-PPO by default) on a task set; outputs in --out-dir.\n\n"
+    + cli.task_sets_help()
+    + "\n\nAlgorithms (--algorithm): maml (MAML-PPO, built in); others registered by the modules in --imports"
+)
 
 # Settings that do not change the numbers of a run; every other field must match on --resume.
 # The device layout does not change the numbers either: the meta-batch splits the same way over any
@@ -45,9 +70,10 @@ class TrainConfig:
     """Meta-training run.
 
     Attributes:
-      task_set: benchmark name ("ML1:reach-v3", "ML1:push-v3", "ML10", ...).
+      task_set: the task set (listed above): "ML1:<task>", "MT1:<task>", "ML10", "MT10", "PAPER".
       algorithm: the registered algorithm to train (`mjx_maml.learner`); its settings are the field
-        of the same name ("maml": --meta-batch-size, --inner-lr, ...).
+        of the same name ("maml": --meta-batch-size, --inner-lr, ...) or the one its registration
+        names (`Algorithm.settings_field`).
       imports: modules to import first, comma separated, which register extra task families, task
         sets or algorithms (e.g. examples.battery_removal); recorded in config.json.
       seed: seeds the policy init, task sampling, rollouts and the task set's variants.
@@ -83,6 +109,7 @@ class TrainConfig:
     maml: MAMLConfig = MAMLConfig(meta_batch_size=10, episodes_per_task=4, horizon=150, hidden_sizes=(100, 100))
 
     def __post_init__(self):
+        check_finite_fields(self)
         for name in ("iterations", "checkpoint_every", "num_processes"):
             value = getattr(self, name)
             if not isinstance(value, int) or value <= 0:
@@ -95,23 +122,53 @@ class TrainConfig:
             raise ValueError(f"process_id must be in [0, num_processes={self.num_processes}); got {self.process_id}")
         if self.num_processes > 1 and not self.coordinator_address:
             raise ValueError("a multi-process run (num_processes > 1) needs --coordinator-address host:port")
-        if not dataclasses.is_dataclass(getattr(self, self.algorithm, None)):
-            raise ValueError(f"algorithm {self.algorithm!r} has no settings in TrainConfig; allowed: maml")
 
     @property
     def algorithm_config(self) -> Any:
-        """The settings of the chosen algorithm (e.g. `maml`)."""
-        return getattr(self, self.algorithm)
+        """The settings of the chosen algorithm (e.g. `maml`); imports the algorithm registry, so the
+        modules in `imports` must be imported first (`load_algorithm`).
+
+        Raises:
+          ValueError: for an unregistered algorithm, or one whose settings field TrainConfig lacks.
+        """
+        from mjx_maml.learner import settings_field
+
+        name = settings_field(self.algorithm)
+        settings = getattr(self, name, None)
+        if not dataclasses.is_dataclass(settings):
+            fields = [f.name for f in dataclasses.fields(self) if dataclasses.is_dataclass(getattr(self, f.name))]
+            raise ValueError(f"algorithm {self.algorithm!r} has no settings in TrainConfig (no field {name!r}); "
+                             f"settings fields: {', '.join(fields)}")
+        return settings
 
 
 def config_json(config: TrainConfig) -> dict[str, Any]:
     return json.loads(json.dumps(dataclasses.asdict(config), default=str))
 
 
+def flatten(tree: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested dicts as one dict with dotted keys: {"maml": {"outer_lr": 0.01}} -> {"maml.outer_lr": 0.01}."""
+    flat: dict[str, Any] = {}
+    for key, value in tree.items():
+        if isinstance(value, dict):
+            flat.update(flatten(value, f"{prefix}{key}."))
+        else:
+            flat[f"{prefix}{key}"] = value
+    return flat
+
+
 def check_resumable(saved: dict[str, Any], config: TrainConfig) -> None:
-    """Raises ValueError naming every numbers-changing field that differs from the saved run."""
-    current = config_json(config)
-    diffs = [f"{k}: saved {saved.get(k)!r}, now {v!r}" for k, v in current.items() if k not in RESUMABLE_FIELDS and saved.get(k) != v]
+    """Raises ValueError naming every numbers-changing field (dotted, e.g. `maml.outer_lr`) whose value
+    differs from the saved run's."""
+    absent = object()
+    now, before = flatten(config_json(config)), flatten(saved)
+
+    def show(value: Any) -> str:
+        return "(absent)" if value is absent else repr(value)
+
+    keys = [*now, *(k for k in before if k not in now)]
+    diffs = [f"{k}: saved {show(before.get(k, absent))}, now {show(now.get(k, absent))}" for k in keys
+             if k.split(".")[0] not in RESUMABLE_FIELDS and before.get(k, absent) != now.get(k, absent)]
     if diffs:
         raise ValueError("--resume with a config that differs from the saved run's: " + "; ".join(diffs))
 
@@ -122,12 +179,10 @@ def truncate_metrics(path: Path, iteration: int) -> None:
     kept = [line for line in lines if line.strip() and json.loads(line)["iteration"] <= iteration]
     if len(kept) != iteration:
         raise ValueError(f"--resume: {path} has {len(kept)} lines up to iteration {iteration}; expected {iteration}")
-    tmp = path.with_suffix(".jsonl.tmp")
-    tmp.write_text("".join(kept))
-    os.replace(tmp, path)
+    atomic_write_text(path, "".join(kept))
 
 
-def to_record(metrics: dict[str, np.ndarray], families: tuple[str, ...]) -> dict[str, float]:
+def to_record(metrics: dict[str, Any], families: tuple[str, ...]) -> dict[str, float]:
     """Flattens per-family vectors into `<key>/<family>` scalars."""
     record = {}
     for key, value in metrics.items():
@@ -138,29 +193,110 @@ def to_record(metrics: dict[str, np.ndarray], families: tuple[str, ...]) -> dict
     return record
 
 
-def train(config: TrainConfig) -> Path:
-    """Runs (or resumes) meta-training; returns the path of metrics.jsonl.
+MAX_PROBLEMS = 4  # non-finite quantities named in a NonFiniteError
+
+
+class NonFiniteError(RuntimeError):
+    """A NaN or infinity in an iteration's metrics or train state; the run stopped before saving it."""
+
+
+def finite_flags(tree: Any) -> Any:
+    """(L,) bools: whether each floating-point leaf of `tree` is finite everywhere (jit it)."""
+    import jax
+    import jax.numpy as jnp
+
+    return jnp.stack([jnp.isfinite(x).all() for x in jax.tree.leaves(tree) if jnp.issubdtype(x.dtype, jnp.inexact)])
+
+
+def float_leaf_names(tree: Any) -> list[str]:
+    """Dotted paths of the floating-point leaves of `tree`, in `finite_flags` order."""
+    import jax
+    import jax.numpy as jnp
+
+    return [jax.tree_util.keystr(path, simple=True, separator=".")
+            for path, x in jax.tree_util.tree_flatten_with_path(tree)[0] if jnp.issubdtype(x.dtype, jnp.inexact)]
+
+
+def non_finite_leaves(tree: Any, flags: Any) -> list[str]:
+    """'<path> has n non-finite values (nan, inf)' for each floating-point leaf whose flag is False."""
+    import jax
+    import numpy as np
+
+    leaves = [x for x in jax.tree.leaves(tree) if np.issubdtype(x.dtype, np.inexact)]
+    problems = []
+    for name, leaf, ok in zip(float_leaf_names(tree), leaves, np.asarray(flags)):
+        if not ok:
+            values = np.asarray(jax.device_get(leaf))
+            kinds = [kind for kind, mask in (("nan", np.isnan(values)), ("inf", np.isinf(values))) if mask.any()]
+            problems.append(f"{name} has {int((~np.isfinite(values)).sum())} non-finite values ({', '.join(kinds)})")
+    return problems
+
+
+def check_run_dir(config: TrainConfig) -> int | None:
+    """The checks of --out-dir and --resume that need nothing heavy; run before anything is computed.
+
+    Returns:
+      the newest checkpoint's iteration if a resume has nothing left to do (--iterations at most
+      it; no file is touched then), else None (the output dir then exists and is writable).
 
     Raises:
-      ValueError: unknown task set, a config the env cannot run, an output dir that already holds a
-        run (without --resume), or a missing / corrupt / mismatching checkpoint on --resume.
+      ValueError: a resume without a run or with a config that changes the numbers, a fresh run into
+        a directory that holds one, or an output dir that cannot be created or written.
     """
     out = config.out_dir
-    metrics_path, config_path = out / "metrics.jsonl", out / "config.json"
+    config_path = out / "config.json"
     if config.resume:
         if not config_path.exists():
             raise ValueError(f"--resume: no run in {out} ({config_path} is missing)")
         check_resumable(json.loads(config_path.read_text()), config)
-    elif metrics_path.exists() or (out / "checkpoints").exists():
+        steps = finalised_steps(out / "checkpoints")
+        if steps and steps[0] >= config.iterations:
+            return steps[0]
+    elif (out / "metrics.jsonl").exists() or (out / "checkpoints").exists():
         raise ValueError(f"{out} already holds a run; pass --resume to continue it or choose another --out-dir")
+    prepare_output_dir(out)
+    return None
 
+
+def load_algorithm(config: TrainConfig) -> tuple[Any, Any]:
+    """(the registered algorithm, its settings): imports the envs (quietly), the --imports modules and
+    the algorithm registry. Starts no JAX backend."""
+    cli.import_envs()
     import_modules(config.imports)
-    algorithm = get_algorithm(config.algorithm)
+    from mjx_maml.learner import get_algorithm
+
+    return get_algorithm(config.algorithm), config.algorithm_config
+
+
+def train(config: TrainConfig) -> Path:
+    """Runs (or resumes) meta-training; returns the path of metrics.jsonl.
+
+    Raises:
+      ValueError: unknown task set, a config the env cannot run, an output dir that cannot be written
+        or already holds a run (without --resume), a mismatching config or no readable checkpoint on
+        --resume.
+      NonFiniteError: a NaN or infinity in an iteration's metrics or train state.
+    """
+    out = config.out_dir
+    metrics_path, config_path = out / "metrics.jsonl", out / "config.json"
+    done = check_run_dir(config)
+    if done is not None:
+        print(f"nothing to do: the run in {out} has {done} iterations (checkpoint {done}) and --iterations "
+              f"{config.iterations} asks for no more; pass --iterations N > {done} to continue it", flush=True)
+        return metrics_path
+
+    algorithm, settings = load_algorithm(config)
+    import jax
+    from tensorboardX import SummaryWriter
+    from tqdm import tqdm
+
+    from mjx_maml.checkpoint import Checkpointer
+    from mjx_maml.sharding import device_mesh
+
     if config.num_processes > 1:
         jax.distributed.initialize(config.coordinator_address, config.num_processes, config.process_id)
     mesh = device_mesh(config.devices or None)
     n_devices = mesh.devices.size
-    settings = config.algorithm_config
     if settings.meta_batch_size % n_devices:
         raise ValueError(
             f"meta_batch_size {settings.meta_batch_size} does not divide over {n_devices} devices; "
@@ -171,18 +307,24 @@ def train(config: TrainConfig) -> Path:
     env = suite.make_env(families, settings.envs_per_family(n_devices))
     learner = algorithm.make_learner(settings, env, suite.task_set, mesh)
     train_state = learner.init(jax.random.PRNGKey(config.seed))
+    is_writer = config.process_id == 0
 
-    out.mkdir(parents=True, exist_ok=True)
     checkpointer = Checkpointer(out / "checkpoints")
     if config.resume:
-        train_state = checkpointer.restore_latest(learner.state_template())
+        train_state, unreadable = checkpointer.restore_newest_readable(learner.state_template())
+        for err in unreadable:
+            moved = f"; moved it to {checkpointer.set_aside(err.step)}" if is_writer else ""
+            cli.status(PROG, f"warning: {err}{moved}")
         truncate_metrics(metrics_path, int(train_state.iteration))
+        cli.status(PROG, f"resumed from checkpoint {int(train_state.iteration)} "
+                         f"(iteration {int(train_state.iteration)} of {config.iterations})")
     else:
-        config_path.write_text(json.dumps(config_json(config), indent=2))
+        atomic_write_text(config_path, json.dumps(config_json(config), indent=2))
     start = int(train_state.iteration)
 
     t0 = time.perf_counter()
     meta_iteration = learner.meta_iteration.lower(train_state, train_state.rng).compile()
+    all_finite = jax.jit(finite_flags)
     compile_s = time.perf_counter() - t0
     writer = SummaryWriter(str(out / "tb"), purge_step=start)
     bar = tqdm(total=config.iterations, initial=start, desc=f"{config.algorithm} {config.task_set}", dynamic_ncols=True)
@@ -190,42 +332,67 @@ def train(config: TrainConfig) -> Path:
         f"compiled the meta-iteration in {compile_s:.1f} s; {learner.env_steps_per_iteration} env steps "
         f"per iteration over {n_devices} device(s)"
     )
-    is_writer = config.process_id == 0
-    with metrics_path.open("a") as metrics_file:
-        for _ in range(start, config.iterations):
-            t0 = time.perf_counter()
-            rng, key = jax.random.split(train_state.rng)
-            train_state, metrics = meta_iteration(train_state.replace(rng=rng), key)
-            metrics = jax.device_get(metrics)
-            iteration_s = time.perf_counter() - t0
-            iteration = int(train_state.iteration)
-            record = {
-                "iteration": iteration,
-                "env_steps": iteration * learner.env_steps_per_iteration,
-                **to_record(metrics, families),
-                "time/iteration_s": iteration_s,
-                "time/env_steps_per_s": learner.env_steps_per_iteration / iteration_s,
-            }
-            if is_writer:
-                metrics_file.write(json.dumps(record) + "\n")
-                metrics_file.flush()
-                for key_, value in record.items():
-                    if key_ != "iteration":
-                        writer.add_scalar(key_, value, iteration)
-            if iteration % config.checkpoint_every == 0 or iteration == config.iterations:
-                checkpointer.save(train_state)
-            bar.set_postfix(
-                pre_R=f"{record['pre_return']:.1f}",
-                post_R=f"{record['post_return']:.1f}",
-                pre_S=f"{record['pre_success']:.2f}",
-                post_S=f"{record['post_success']:.2f}",
-                sps=f"{record['time/env_steps_per_s']:.0f}",
-            )
-            bar.update()
-    bar.close()
-    writer.close()
-    checkpointer.close()
+    record: dict[str, Any] = {}
+    try:
+        with metrics_path.open("a") as metrics_file:
+            for _ in range(start, config.iterations):
+                t0 = time.perf_counter()
+                rng, key = jax.random.split(train_state.rng)
+                new_state, metrics = meta_iteration(train_state.replace(rng=rng), key)
+                metrics = jax.device_get(metrics)
+                iteration_s = time.perf_counter() - t0
+                iteration = int(new_state.iteration)
+                record = {
+                    "iteration": iteration,
+                    "env_steps": iteration * learner.env_steps_per_iteration,
+                    **to_record(metrics, families),
+                    "time/iteration_s": iteration_s,
+                    "time/env_steps_per_s": learner.env_steps_per_iteration / iteration_s,
+                }
+                flags = all_finite(new_state)
+                bad_metrics = non_finite_items(record)
+                if bad_metrics or not bool(flags.all()):
+                    problems = [f"{k} is {v}" for k, v in bad_metrics] + non_finite_leaves(new_state, flags)
+                    if len(problems) > MAX_PROBLEMS:
+                        problems[MAX_PROBLEMS:] = [f"and {len(problems) - MAX_PROBLEMS} more"]
+                    newest = checkpointer.latest_step()
+                    raise NonFiniteError(
+                        f"iteration {iteration}: {'; '.join(problems)}; the run stopped before writing iteration "
+                        f"{iteration} (metrics.jsonl ends at iteration {iteration - 1}; newest checkpoint: "
+                        f"{'none' if newest is None else newest})"
+                    )
+                train_state = new_state
+                if is_writer:
+                    metrics_file.write(json.dumps(record, allow_nan=False) + "\n")
+                    metrics_file.flush()
+                    for key_, value in record.items():
+                        if key_ != "iteration":
+                            writer.add_scalar(key_, value, iteration)
+                if iteration % config.checkpoint_every == 0 or iteration == config.iterations:
+                    checkpointer.save(train_state)
+                bar.set_postfix(
+                    pre_R=f"{record['pre_return']:.1f}",
+                    post_R=f"{record['post_return']:.1f}",
+                    pre_S=f"{record['pre_success']:.2f}",
+                    post_S=f"{record['post_success']:.2f}",
+                    sps=f"{record['time/env_steps_per_s']:.0f}",
+                )
+                bar.update()
+    finally:
+        bar.close()
+        writer.close()
+        checkpointer.close()
+    if is_writer:
+        print(summary_line(config, start, record), flush=True)
     return metrics_path
+
+
+def summary_line(config: TrainConfig, start: int, record: dict[str, Any]) -> str:
+    """`done: ...` with the iterations run, the last iteration's success and return and the outputs."""
+    finals = "".join(f", post_{key} {record[f'post_{key}']:.2f} (pre {record[f'pre_{key}']:.2f})"
+                     for key in ("success", "return") if f"post_{key}" in record)
+    return (f"done: {config.iterations} iterations ({config.iterations - start} in this call) of {config.algorithm} "
+            f"on {config.task_set}{finals}; outputs in {config.out_dir} (config.json, metrics.jsonl, tb/, checkpoints/)")
 
 
 def default_cpu_devices(meta_batch_size: int) -> int:
@@ -241,13 +408,18 @@ def use_cpu_devices(count: int) -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
+    """The command line: parses `argv` (default sys.argv), checks the run dir, then trains."""
     try:
-        config = tyro.cli(TrainConfig, args=argv, prog="python -m mjx_maml.train", config=(tyro.conf.OmitArgPrefixes,))
-        use_cpu_devices(config.cpu_devices or default_cpu_devices(config.algorithm_config.meta_batch_size))
+        config = tyro.cli(TrainConfig, args=argv, prog="python -m mjx_maml.train", description=DESCRIPTION,
+                          config=(tyro.conf.OmitArgPrefixes,))
+        if check_run_dir(config) is None:  # fails fast; nothing to import for a resume with nothing to do
+            _, settings = load_algorithm(config)
+            use_cpu_devices(config.cpu_devices or default_cpu_devices(settings.meta_batch_size))
         train(config)
     except ValueError as err:
-        print(f"mjx_maml.train: error: {err}", file=sys.stderr)
-        raise SystemExit(2) from err
+        cli.exit_with_error(PROG, err, 2)
+    except NonFiniteError as err:
+        cli.exit_with_error(PROG, err, 1)
 
 
 if __name__ == "__main__":

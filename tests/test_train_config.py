@@ -97,8 +97,10 @@ def test_resume_without_checkpoint(finished_run, tmp_path):
 
 
 def test_resume_with_corrupt_checkpoint(finished_run, tmp_path):
-    config = copy_run(finished_run, tmp_path, resume=True)
-    for path in (config.out_dir / "checkpoints" / "2").rglob("*"):
+    """Every checkpoint corrupt (a corrupt newest one alone falls back: tests/test_faults.py); one more
+    iteration asked for, since a resume with nothing left to do reads no checkpoint."""
+    config = copy_run(finished_run, tmp_path, resume=True, iterations=3)
+    for path in (config.out_dir / "checkpoints").rglob("*"):
         if path.is_file():
             path.write_bytes(b"garbage")
     with pytest.raises(ValueError, match="corrupt or incompatible"):
