@@ -15,6 +15,14 @@ results are summarised, is the protocol's (`mjx_maml.protocols`: "variants", the
 
 Outputs in --out-dir (default `<run-dir>/eval`): `eval.json` (every number), `table.md` (Table II and
 the per-step table), `adaptation.png` (Fig. 3) and `learning_curves.png` (Fig. 4).
+
+The output directory and the run directory are checked before anything is computed (a bad --out-dir
+fails at once with one line and exit code 2). Results are written as they are finished, each file
+atomically (`mjx_maml.outputs`): eval.json (with `"complete": false`) and table.md after the
+meta-learner's curve, then every file once the PPO baseline is done (`"complete": true`), so an
+interrupted evaluation keeps what it finished. Progress (loading, compiling and running each
+method, per-family results) goes to stderr; the table and a `done: ...` summary line to stdout.
+An unreadable newest checkpoint is refused, naming the newest readable one for `--checkpoint`.
 """
 
 from __future__ import annotations
@@ -22,22 +30,36 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
-import sys
 import time
 from pathlib import Path
-from typing import Literal
+from typing import TYPE_CHECKING, Any, Callable, Literal
 
-import envs  # noqa: F401  (sets XLA:CPU flags; must run before anything starts JAX's backends)
-import jax
-import jax.numpy as jnp
-import numpy as np
 import tyro
 
-from mjx_maml import baseline, report
-from mjx_maml.adaptation import Curve, update_curve
-from mjx_maml.baseline import PPOConfig
-from mjx_maml.protocols import PROTOCOLS, MetaWorldProtocol, Plan, VariantsProtocol
-from mjx_maml.runs import Run, load_run
+from mjx_maml import cli, runs
+from mjx_maml.baseline_config import OPTIMIZERS, PPOConfig
+from mjx_maml.outputs import atomic_write_text, prepare_output_dir
+from mjx_maml.protocol_config import PROTOCOLS, MetaWorldSettings, VariantsSettings
+from mjx_maml.validation import check_finite_fields
+
+if TYPE_CHECKING:
+    import jax
+
+    from mjx_maml.adaptation import Curve
+    from mjx_maml.protocols import MetaWorldProtocol, Plan, VariantsProtocol
+    from mjx_maml.runs import Run
+
+PROG = "mjx_maml.evaluate"
+DESCRIPTION = (
+    "Meta-test a trained run (adaptation per family and step), with a PPO-from-scratch baseline.\n\n"
+    + cli.listing("Protocols (--protocol)", PROTOCOLS) + "\n\n"
+    + cli.listing("PPO optimisers (--ppo.optimizer)", OPTIMIZERS)
+)
+Log = Callable[[str], None]
+
+
+def _quiet(message: str) -> None:
+    """A `Log` that drops its lines."""
 
 ProtocolName = Literal["variants", "metaworld"]
 
@@ -49,13 +71,14 @@ class EvalConfig:
     Attributes:
       run_dir: the training run (its config.json and checkpoints/).
       out_dir: where eval.json, table.md and the figures go (default: <run_dir>/eval).
-      protocol: "variants" or "metaworld" (see `mjx_maml.protocols`).
+      protocol: "variants" or "metaworld" (listed above; `mjx_maml.protocols`).
       variants: N, test variants per family ("variants" protocol).
       adapt_steps: K, adaptation updates ("variants" protocol).
       report_steps: steps k in [0, K] reported in eval.json, the tables and Fig. 3 (empty: 0..K).
       episodes: stochastic episodes per variant and update (0: the run's episodes_per_task).
       horizon: env steps per episode (0: the run's horizon; metaworld.horizon under "metaworld").
       seed: seeds the variant draw, the rollouts' noise and the baseline's init.
+      checkpoint: the checkpoint (its iteration) to evaluate; 0: the newest.
       baseline: also run PPO from scratch on the same variants.
       baseline_from: an earlier eval.json of the same run config whose PPO results to reuse instead of
         training PPO again (PPO from scratch does not depend on the checkpoint): its variants, seed,
@@ -77,19 +100,21 @@ class EvalConfig:
     episodes: int = 0
     horizon: int = 0
     seed: int = 0
+    checkpoint: int = 0
     baseline: bool = True
     baseline_from: Path | None = None
     compile_cache: str = os.environ.get("MJX_MAML_JAX_CACHE", str(Path.home() / ".cache" / "mjx_maml" / "jax"))
     ppo: PPOConfig = PPOConfig()
-    metaworld: MetaWorldProtocol = MetaWorldProtocol()
+    metaworld: MetaWorldSettings = MetaWorldSettings()
 
     def __post_init__(self):
+        check_finite_fields(self)
         if self.protocol not in PROTOCOLS:
             raise ValueError(f"unknown protocol {self.protocol!r}; allowed: {', '.join(PROTOCOLS)}")
-        VariantsProtocol(self.variants, self.adapt_steps)  # validates N and K
-        for name in ("episodes", "horizon"):
+        VariantsSettings(self.variants, self.adapt_steps)  # validates N and K
+        for name in ("episodes", "horizon", "checkpoint"):
             if getattr(self, name) < 0:
-                raise ValueError(f"{name} must be >= 0 (0: the run's value); got {getattr(self, name)!r}")
+                raise ValueError(f"{name} must be >= 0 (0: the run's value / newest); got {getattr(self, name)!r}")
         bad = [k for k in self.report_steps if not 0 <= k <= self.updates]
         if bad:
             raise ValueError(f"report_steps {bad} outside [0, {self.updates}] (the adaptation steps K of the protocol)")
@@ -97,14 +122,26 @@ class EvalConfig:
             raise ValueError(f"ppo.variants must be 0 under {self.protocol!r}; got {self.ppo.variants}")
 
     @property
+    def protocol_settings(self) -> VariantsSettings | MetaWorldSettings:
+        """The chosen protocol's settings."""
+        return VariantsSettings(self.variants, self.adapt_steps) if self.protocol == "variants" else self.metaworld
+
+    @property
     def protocol_object(self) -> VariantsProtocol | MetaWorldProtocol:
-        """The protocol with its settings."""
-        return VariantsProtocol(self.variants, self.adapt_steps) if self.protocol == "variants" else self.metaworld
+        """The protocol with its settings (imports JAX)."""
+        from mjx_maml import protocols
+
+        return protocols.PROTOCOLS[self.protocol](**dataclasses.asdict(self.protocol_settings))
 
     @property
     def updates(self) -> int:
         """K: adaptation updates of the protocol."""
-        return self.protocol_object.updates
+        return self.protocol_settings.updates
+
+    @property
+    def output_dir(self) -> Path:
+        """Where the outputs go: `out_dir`, or `<run_dir>/eval`."""
+        return self.out_dir or Path(self.run_dir) / "eval"
 
     @property
     def steps(self) -> list[int]:
@@ -123,39 +160,69 @@ def ppo_variants(config: EvalConfig, plan: Plan) -> int:
 
 def per_task(params, n: int):
     """`params` broadcast to a leading task axis of n."""
+    import jax
+    import jax.numpy as jnp
+
     return jax.tree.map(lambda x: jnp.broadcast_to(x, (n,) + x.shape), params)
 
 
-def maml_curve(run: Run, env, eval_env, plan: Plan, rng: jax.Array, eval_steps: tuple[int, ...] | None = None) -> Curve:
+def run_jitted(label: str, fn: Callable, args: tuple, log: Log = _quiet) -> Any:
+    """Compiles `fn` for `args`, runs it and fetches the result to the host, logging each stage."""
+    import jax
+
+    t0 = time.perf_counter()
+    compiled = jax.jit(fn).lower(*args).compile()
+    t1 = time.perf_counter()
+    log(f"{label}: compiled in {t1 - t0:.1f} s; running")
+    result = jax.device_get(compiled(*args))
+    log(f"{label}: ran in {time.perf_counter() - t1:.1f} s")
+    return result
+
+
+def maml_curve(run: Run, env, eval_env, plan: Plan, rng: jax.Array, eval_steps: tuple[int, ...] | None = None,
+               log: Log = _quiet) -> Curve:
     """The meta-learner's adaptation on every test task: `plan.updates` fresh-data updates of theta,
     evaluated after each count in `eval_steps` (default 0..K)."""
-    adapter = run.learner.adapter(run.state)
-    theta = per_task(adapter.params, jax.tree.leaves(plan.tasks)[0].shape[0])
+    import jax
 
-    @jax.jit
+    from mjx_maml.adaptation import update_curve
+
+    adapter = run.learner.adapter(run.state)
+    n = jax.tree.leaves(plan.tasks)[0].shape[0]
+    theta = per_task(adapter.params, n)
+
     def run_all(theta, tasks, rng):
         return update_curve(env, eval_env, adapter.policy.apply, adapter.update, adapter.advantage_fn, theta,
                             jax.vmap(adapter.init_opt_state)(theta), tasks, rng, plan.updates, plan.horizon, eval_steps)
 
-    return jax.device_get(run_all(theta, plan.tasks, rng))
+    log(f"{run.algorithm} curve: compiling one call over {n} tasks, {plan.updates} updates of {plan.episodes} "
+        f"episodes x {plan.horizon} steps")
+    return run_jitted(f"{run.algorithm} curve", run_all, (theta, plan.tasks, rng), log)
 
 
-def ppo_curve(run: Run, ppo: PPOConfig, env, eval_env, plan: Plan, rng: jax.Array, eval_steps: tuple[int, ...]) -> Curve:
+def ppo_curve(run: Run, ppo: PPOConfig, env, eval_env, plan: Plan, rng: jax.Array, eval_steps: tuple[int, ...],
+              log: Log = _quiet) -> Curve:
     """PPO from scratch on every task of `plan`: max(ppo.steps) updates from independent random inits
     of the run's policy, evaluated after each count in `eval_steps`."""
+    import jax
+
+    from mjx_maml import baseline
+    from mjx_maml.adaptation import update_curve
+
     adapter = run.learner.adapter(run.state)
     optimizer = baseline.make_optimizer(ppo)
     update = baseline.make_ppo_update(adapter.policy, optimizer, run.config.ppo_epochs, run.config.clip)
     n = jax.tree.leaves(plan.tasks)[0].shape[0]
 
-    @jax.jit
     def run_all(tasks, rng):
         init_rng, rollout_rng = jax.random.split(rng)
         params = baseline.init_params(adapter.policy, init_rng, n)
         return update_curve(env, eval_env, adapter.policy.apply, update, adapter.advantage_fn, params,
                             jax.vmap(optimizer.init)(params), tasks, rollout_rng, ppo.n_updates, plan.horizon, eval_steps)
 
-    return jax.device_get(run_all(plan.tasks, rng))
+    log(f"PPO baseline: compiling one call over {n} tasks, {ppo.n_updates} updates ({ppo.optimizer}, lr {ppo.lr}) "
+        f"of {plan.episodes} episodes x {plan.horizon} steps")
+    return run_jitted("PPO baseline", run_all, (plan.tasks, rng), log)
 
 
 def method_results(curve: Curve, steps: list[int], families: tuple[str, ...], config: EvalConfig) -> dict:
@@ -193,13 +260,49 @@ def reused_baseline(path: Path, result: dict) -> dict:
     return ppo
 
 
-def evaluate(config: EvalConfig) -> dict:
-    """Runs the evaluation and writes its outputs; returns the eval.json dict."""
+def family_lines(label: str, section: dict, families: list[str]) -> list[str]:
+    """One progress line per family (and "all"): success and return at the first and last reported step."""
+    first, last = section["steps"][0], section["steps"][-1]
+    lines = []
+    for f in (*families, "all"):
+        success, ret = section["success"][f], section["return"][f]
+        lines.append(f"{label} {f}: success {100 * success[0]['mean']:.1f}% at k={first} -> "
+                     f"{100 * success[-1]['mean']:.1f}% at k={last}; return {ret[0]['mean']:.1f} -> {ret[-1]['mean']:.1f}")
+    return lines
+
+
+def write_outputs(result: dict, run: Run, out_dir: Path, figures: bool) -> list[Path]:
+    """eval.json and table.md (and the figures if `figures`) in `out_dir`, each written atomically."""
+    from mjx_maml import report
+
+    atomic_write_text(out_dir / "eval.json", json.dumps(result, indent=2))
+    return [out_dir / "eval.json", *report.write_report(result, run.metrics_path, out_dir, figures=figures)]
+
+
+def evaluate(config: EvalConfig, log: Log = _quiet) -> dict:
+    """Runs the evaluation and writes its outputs as they are finished; returns the eval.json dict.
+
+    `log` receives the progress lines (loading, compiling and running each method, its per-family
+    results, the files written).
+
+    Raises:
+      ValueError: a missing run dir or config, an output dir that cannot be written (both before any
+        computation), an unusable --baseline-from (before the meta-learner's curve), an unreadable
+        checkpoint, or settings the run's env cannot take.
+    """
     t_start = time.perf_counter()
+    runs.read_config(config.run_dir)
+    out_dir = prepare_output_dir(config.output_dir)
+    cli.import_envs()
+    import jax
+    import numpy as np
+
     if config.compile_cache:
         jax.config.update("jax_compilation_cache_dir", config.compile_cache)
         jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
-    run = load_run(config.run_dir)
+    which = f"checkpoint {config.checkpoint}" if config.checkpoint else "newest checkpoint"
+    log(f"loading the run in {config.run_dir} ({which})")
+    run = runs.load_run(config.run_dir, config.checkpoint)
     suite = run.suite
     families = tuple(suite.task_set.test_families)
     plan = make_plan(config, run)
@@ -207,12 +310,11 @@ def evaluate(config: EvalConfig) -> dict:
     eval_env = suite.make_env(families, plan.per_family)
     if plan.horizon > env.episode_length:
         raise ValueError(f"horizon {plan.horizon} exceeds the env's episode_length {env.episode_length}")
+    log(f"{run.algorithm} run {run.dir}, task set {run.task_set_name}, iteration {run.iteration}; protocol "
+        f"{config.protocol}: {len(families)} test families x {plan.per_family} variants, {plan.updates} updates")
     maml_rng, ppo_rng = jax.random.split(jax.random.PRNGKey(config.seed + 1))
-    timings = {}
-    t0 = time.perf_counter()
-    maml = maml_curve(run, env, eval_env, plan, maml_rng, tuple(config.steps))
-    timings["maml_s"] = time.perf_counter() - t0
     result = {
+        "complete": False,
         "run": {"dir": str(run.dir), "task_set": run.task_set_name, "seed": run.seed, "iteration": run.iteration,
                 "algorithm": run.algorithm, run.algorithm: json.loads(json.dumps(dataclasses.asdict(run.config)))},
         "config": json.loads(json.dumps(dataclasses.asdict(config), default=str)),
@@ -222,21 +324,31 @@ def evaluate(config: EvalConfig) -> dict:
         "ppo_variants_per_family": ppo_variants(config, plan) if config.baseline else None,
         "episodes_per_update": plan.episodes,
         "horizon": plan.horizon,
-        "intervals": config.protocol_object.intervals,
-        "maml": method_results(maml, config.steps, families, config),
+        "intervals": config.protocol_settings.intervals,
     }
+    reused = reused_baseline(config.baseline_from, result) if config.baseline and config.baseline_from else None
+    timings = result["wall_clock"] = {}
+    t0 = time.perf_counter()
+    maml = maml_curve(run, env, eval_env, plan, maml_rng, tuple(config.steps), log)
+    timings["maml_s"] = time.perf_counter() - t0
+    result["maml"] = method_results(maml, config.steps, families, config)
     result["maml"]["data"] = {
         "return": np.asarray(maml.data_return).mean(-1).tolist(), "success": np.asarray(maml.data_success).mean(-1).tolist()
     }
-    if config.baseline and config.baseline_from:
-        result["ppo"] = reused_baseline(config.baseline_from, result)
+    for line in family_lines(run.algorithm, result["maml"], result["families"]):
+        log(line)
+    if reused is not None:
+        result["ppo"] = reused
         result["ppo_reused_from"] = str(config.baseline_from)
     elif config.baseline:
+        timings["total_s"] = time.perf_counter() - t_start
+        write_outputs(result, run, out_dir, figures=False)
+        log(f"wrote {out_dir / 'eval.json'} and table.md (\"complete\": false until the PPO baseline is done)")
         t0 = time.perf_counter()
         ppo_plan = plan.first_variants(len(families), ppo_variants(config, plan))
         ppo_steps = [s for s in sorted(set(config.steps) | set(config.ppo.steps)) if s <= config.ppo.n_updates]
         ppo = ppo_curve(run, config.ppo, suite.make_env(families, ppo_plan.per_family * ppo_plan.episodes),
-                        suite.make_env(families, ppo_plan.per_family), ppo_plan, ppo_rng, tuple(ppo_steps))
+                        suite.make_env(families, ppo_plan.per_family), ppo_plan, ppo_rng, tuple(ppo_steps), log)
         timings["ppo_s"] = time.perf_counter() - t0
         result["ppo"] = method_results(ppo, ppo_steps, families, config)
         result["ppo"]["report_steps"] = list(config.ppo.steps)
@@ -247,23 +359,42 @@ def evaluate(config: EvalConfig) -> dict:
             "return": np.asarray(ppo.data_return).mean(-1).tolist(),
             "success": np.asarray(ppo.data_success).mean(-1).tolist(),
         }
-    out_dir = config.out_dir or run.dir / "eval"
-    out_dir.mkdir(parents=True, exist_ok=True)
+        for line in family_lines("PPO", result["ppo"], result["families"]):
+            log(line)
+    result["complete"] = True
     timings["total_s"] = time.perf_counter() - t_start
-    result["wall_clock"] = timings
-    (out_dir / "eval.json").write_text(json.dumps(result, indent=2))
-    report.write_report(result, run.metrics_path, out_dir)
+    written = write_outputs(result, run, out_dir, figures=True)
+    log(f"wrote {', '.join(p.name for p in written)} in {out_dir}")
     return result
 
 
+def summary_line(result: dict, out_dir: Path) -> str:
+    """`done: ...`: the run and checkpoint evaluated, the final success rates over all test families,
+    where the outputs are and the wall-clock."""
+    from mjx_maml import report
+
+    parts = [f"{label} {100 * report.at_step(result[section], 'success', 'all', step)['mean']:.1f}%"
+             for label, section, step in report.table2_sections(result)]
+    return (f"done: {result['run']['dir']} (iteration {result['run']['iteration']}) on {len(result['families'])} test "
+            f"families, success over all: {', '.join(parts)}; outputs in {out_dir} "
+            f"({result['wall_clock']['total_s']:.0f} s)")
+
+
 def main(argv: list[str] | None = None) -> None:
+    """The command line: parses `argv` (default sys.argv), evaluates, prints Table II and a summary line."""
     try:
-        config = tyro.cli(EvalConfig, args=argv, prog="python -m mjx_maml.evaluate")
-        result = evaluate(config)
-        print(report.table2_markdown(result))
+        config = tyro.cli(EvalConfig, args=argv, prog="python -m mjx_maml.evaluate", description=DESCRIPTION)
+        result = evaluate(config, lambda message: cli.status(PROG, message))
     except ValueError as err:
-        print(f"mjx_maml.evaluate: error: {err}", file=sys.stderr)
-        raise SystemExit(2) from err
+        cli.exit_with_error(PROG, err, 2)
+    except KeyboardInterrupt:
+        cli.status(PROG, "interrupted; eval.json in the output dir holds what finished "
+                         "(its \"complete\" says whether all did)")
+        raise SystemExit(130) from None
+    from mjx_maml import report
+
+    print(report.table2_markdown(result))
+    print(summary_line(result, config.output_dir))
 
 
 if __name__ == "__main__":

@@ -22,6 +22,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from mjx_maml.outputs import atomic_path, atomic_write_text  # noqa: E402
 from mjx_maml.stats import moving_average  # noqa: E402
 
 PAPER_COLUMNS = ("push-v3", "sweep-into-v3", "handle-pull-v3", "drawer-close-v3")
@@ -51,16 +52,19 @@ def at_step(section: dict, key: str, family: str, step: int) -> dict:
     return section[key][family][section["steps"].index(step)]
 
 
+def table2_sections(result: dict) -> list[tuple[str, str, int]]:
+    """[(row label, eval.json section, step)] of Table II's rows, in order: PPO's reported steps (if
+    evaluated), then the meta-learner after its last adaptation step."""
+    rows = [(f"PPO {s} steps", "ppo", s) for s in result["ppo"]["report_steps"]] if "ppo" in result else []
+    k = result["maml"]["steps"][-1]
+    return rows + [(f"MAML-PPO {k} steps", "maml", k)]
+
+
 def table2_rows(result: dict) -> list[tuple[str, dict[str, dict]]]:
     """[(row label, {family: success estimate})] in Table II order."""
     columns = table_columns(result["families"])
-    rows = []
-    if "ppo" in result:
-        for s in result["ppo"]["report_steps"]:
-            rows.append((f"PPO {s} steps", {f: at_step(result["ppo"], "success", f, s) for f in columns}))
-    k = result["maml"]["steps"][-1]
-    rows.append((f"MAML-PPO {k} steps", {f: at_step(result["maml"], "success", f, k) for f in columns}))
-    return rows
+    return [(label, {f: at_step(result[section], "success", f, step) for f in columns})
+            for label, section, step in table2_sections(result)]
 
 
 def table2_markdown(result: dict) -> str:
@@ -86,9 +90,10 @@ def steps_markdown(result: dict) -> str:
 
 def report_markdown(result: dict) -> str:
     intervals = result["intervals"]
+    partial = "" if result.get("complete", True) else "**Partial results: the PPO baseline has not finished.**\n\n"
     return (
         f"# Evaluation of {result['run']['dir']} (iteration {result['run']['iteration']}, "
-        f"task set {result['run']['task_set']}, protocol {result['protocol']})\n\n"
+        f"task set {result['run']['task_set']}, protocol {result['protocol']})\n\n" + partial +
         f"Success % with 95 % intervals ({intervals['success']}); returns with {intervals['return']}.\n\n"
         "## Table II\n\n" + table2_markdown(result) + "\n## MAML-PPO per adaptation step\n\n" + steps_markdown(result)
     )
@@ -149,12 +154,16 @@ def learning_curve_figure(result: dict, metrics: list[dict]) -> plt.Figure:
     return fig
 
 
-def write_report(result: dict, metrics_path: Path, out_dir: Path) -> list[Path]:
-    """Writes table.md, adaptation.png (Fig. 3) and learning_curves.png (Fig. 4) into out_dir."""
+def write_report(result: dict, metrics_path: Path, out_dir: Path, figures: bool = True) -> list[Path]:
+    """Writes table.md and, if `figures`, adaptation.png (Fig. 3) and learning_curves.png (Fig. 4) into
+    out_dir, each atomically (`mjx_maml.outputs.atomic_path`); returns their paths."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    paths = [out_dir / "table.md", out_dir / "adaptation.png", out_dir / "learning_curves.png"]
-    paths[0].write_text(report_markdown(result))
-    for path, fig in zip(paths[1:], (adaptation_figure(result), learning_curve_figure(result, read_metrics(metrics_path)))):
-        fig.savefig(path, dpi=100)
+    atomic_write_text(out_dir / "table.md", report_markdown(result))
+    if not figures:
+        return [out_dir / "table.md"]
+    paths = [out_dir / "adaptation.png", out_dir / "learning_curves.png"]
+    for path, fig in zip(paths, (adaptation_figure(result), learning_curve_figure(result, read_metrics(metrics_path)))):
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=100)
         plt.close(fig)
-    return paths
+    return [out_dir / "table.md", *paths]
