@@ -1,8 +1,10 @@
 """Fault injection (issue 15): bad output dirs, non-finite settings, NaNs mid-run, damaged or unfinished
 checkpoints, resumes that differ or have nothing to do, and what the commands print.
 
-All on the point-mass task set (`tests.pointmass`, a few seconds per run); the NaNs come from
-`tests.fault_hooks`' poisoned MAML-PPO algorithms, the hanging checkpoint save from its rename hook.
+All on the point-mass task set (`tests.pointmass`, a few seconds per run); the NaNs come from the
+poisoned MAML-PPO algorithms of `tests.nan_algorithms`, the hanging checkpoint save from
+`tests.slow_checkpoint`. Module-level imports are limited to what the code before issue 15 had, so
+that these tests also run (and fail) against it.
 """
 
 from __future__ import annotations
@@ -19,11 +21,16 @@ from pathlib import Path
 
 import pytest
 
-from mjx_maml import cli, evaluate, outputs, suites, train
+import envs
+import jax
+import numpy as np
+
+from mjx_maml import evaluate, suites, train
 from mjx_maml.agents.maml_config import MAMLConfig
-from mjx_maml.baseline_config import PPOConfig
-from mjx_maml.checkpoint import Checkpointer, finalised_steps
-from tests import fault_hooks
+from mjx_maml.baseline import PPOConfig
+from mjx_maml.checkpoint import Checkpointer
+from tests import slow_checkpoint
+from tests.test_train_resume import finalized_steps
 
 REPO = Path(__file__).resolve().parents[1]
 TINY = MAMLConfig(meta_batch_size=2, episodes_per_task=2, horizon=5, hidden_sizes=(4,))
@@ -138,11 +145,15 @@ def test_unwritable_out_dirs_are_refused(finished_run, tmp_path, monkeypatch, ca
 
 
 def test_prepare_output_dir_creates_and_probes(tmp_path):
+    from mjx_maml import outputs
+
     out = outputs.prepare_output_dir(tmp_path / "a" / "b")
     assert out.is_dir() and list(out.iterdir()) == []
 
 
 def test_atomic_write_keeps_the_old_file_when_the_write_fails(tmp_path):
+    from mjx_maml import outputs
+
     path = tmp_path / "eval.json"
     outputs.atomic_write_text(path, "old")
     with pytest.raises(OSError, match="disk full"):
@@ -183,7 +194,7 @@ def test_configs_reject_non_finite_values_in_any_field():
     with pytest.raises(ValueError, match="variants must be a finite number; got inf"):
         evaluate.EvalConfig(run_dir=Path("."), variants=float("inf"))
     with pytest.raises(ValueError, match="metaworld.horizon must be a finite number; got nan"):
-        evaluate.MetaWorldSettings(horizon=float("nan"))
+        dataclasses.replace(evaluate.EvalConfig(run_dir=Path(".")).metaworld, horizon=float("nan"))
 
 
 # ------------------------------------------------------------------------------------ NaN mid-run
@@ -194,14 +205,15 @@ def test_configs_reject_non_finite_values_in_any_field():
 def test_nan_mid_run_stops_before_saving_it(algorithm, quantity, tmp_path, capsys):
     out = tmp_path / "run"
     argv = [*TRAIN_ARGS, "--iterations", "6", "--checkpoint-every", "2", "--out-dir", str(out),
-            "--algorithm", algorithm, "--imports", "tests.fault_hooks"]
+            "--algorithm", algorithm, "--imports", "tests.nan_algorithms"]
     assert exit_code(train.main, argv) == 1
     errors = [line for line in capsys.readouterr().err.splitlines() if "error" in line]
-    at = fault_hooks.POISON_AT
+    from tests.nan_algorithms import POISON_AT as at
+
     assert len(errors) == 1 and errors[0].startswith(f"mjx_maml.train: error: iteration {at}: ")
     assert quantity in errors[0] and "newest checkpoint: 2" in errors[0]
     assert [m["iteration"] for m in strict_json_lines(out / "metrics.jsonl")] == list(range(1, at))
-    assert finalised_steps(out / "checkpoints") == [2]
+    assert finalized_steps(out / "checkpoints") == [2]
     from mjx_maml.agents.maml import MAMLLearner
     from tests.pointmass import SUITES
 
@@ -210,7 +222,8 @@ def test_nan_mid_run_stops_before_saving_it(algorithm, quantity, tmp_path, capsy
     checkpointer = Checkpointer(out / "checkpoints")
     state = checkpointer.restore_latest(learner.state_template())
     checkpointer.close()
-    assert int(state.iteration) == 2 and bool(train.finite_flags(state).all())
+    assert int(state.iteration) == 2
+    assert all(np.isfinite(x).all() for x in jax.tree.leaves(state) if np.issubdtype(x.dtype, np.inexact))
 
 
 # ------------------------------------------------------------------------------------- checkpoints
@@ -243,7 +256,7 @@ def test_damaged_newest_checkpoint_falls_back_to_the_previous_one(damage, finish
         return [{k: v for k, v in m.items() if not k.startswith("time/")} for m in lines]
 
     assert numbers(resumed[:3]) == numbers(original)  # iteration 3 recomputed from checkpoint 2 exactly
-    assert finalised_steps(config.out_dir / "checkpoints") == [4, 3]
+    assert finalized_steps(config.out_dir / "checkpoints") == [3, 4]
 
 
 def cli_env(**extra: str) -> dict[str, str]:
@@ -275,13 +288,14 @@ def test_unreadable_checkpoints_give_one_line_not_tensorstore_dumps(finished_run
 def test_kill_during_a_checkpoint_write_then_resume(tmp_path):
     """SIGKILL while checkpoint 4 is written (orbax has written `4.orbax-checkpoint-tmp-*`, not yet
     renamed it): the resume continues from checkpoint 2 and reproduces the uninterrupted run."""
-    args = ["mjx_maml.train", *TRAIN_ARGS, "--iterations", "6", "--checkpoint-every", "2", "--imports", "tests.fault_hooks"]
+    args = ["mjx_maml.train", *TRAIN_ARGS, "--iterations", "6", "--checkpoint-every", "2", "--imports",
+            "tests.slow_checkpoint"]
     reference = run_cli(*args, "--out-dir", str(tmp_path / "reference"), timeout=300)
     assert reference.returncode == 0, reference.stderr[-2000:]
 
     killed = tmp_path / "killed"
     proc = subprocess.Popen([sys.executable, "-m", *args, "--out-dir", str(killed)], cwd=REPO,
-                            env=cli_env(**{fault_hooks.HANG_SAVE_VAR: "4"}), stdout=subprocess.DEVNULL,
+                            env=cli_env(**{slow_checkpoint.HANG_SAVE_VAR: "4"}), stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 300
     while not (killed / "checkpoints" / "hanging-4").exists() and proc.poll() is None and time.monotonic() < deadline:
@@ -289,7 +303,7 @@ def test_kill_during_a_checkpoint_write_then_resume(tmp_path):
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     assert proc.returncode == -signal.SIGKILL
-    assert finalised_steps(killed / "checkpoints") == [2]
+    assert finalized_steps(killed / "checkpoints") == [2]
     assert [p.name.split(".")[0] for p in (killed / "checkpoints").glob("4.orbax-checkpoint-tmp*")] == ["4"]
     (killed / "checkpoints" / "hanging-4").unlink()
 
@@ -301,7 +315,7 @@ def test_kill_during_a_checkpoint_write_then_resume(tmp_path):
         return [{k: v for k, v in m.items() if not k.startswith("time/")} for m in strict_json_lines(path)]
 
     assert numbers(killed / "metrics.jsonl") == numbers(tmp_path / "reference" / "metrics.jsonl")
-    assert finalised_steps(killed / "checkpoints") == [6, 4]
+    assert finalized_steps(killed / "checkpoints") == [4, 6]
 
 
 # ------------------------------------------------------------------------------------------ resume
@@ -338,10 +352,11 @@ def test_train_prints_a_summary_and_no_warp_notice(tmp_path):
 @pytest.mark.parametrize("requested", [False, True])
 def test_warp_notice_only_when_the_warp_backend_is_requested(requested):
     code = "from mjx_maml import cli; cli.import_envs(); print('imported')"
+    notice = ("Failed to import warp:", "Failed to import mujoco_warp:")
     run = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=120,
                          env=cli_env(MJX_GPU_DEFAULT_WARP=str(requested).lower()))
     assert run.returncode == 0 and run.stdout.endswith("imported\n"), run.stderr[-2000:]
-    notices = [line for line in run.stdout.splitlines() if line.startswith(cli.WARP_NOTICES)]
+    notices = [line for line in run.stdout.splitlines() if line.startswith(notice)]
     assert len(notices) == (2 if requested else 0)
 
 
@@ -388,7 +403,7 @@ def test_commands_import_nothing_heavy_before_parsing():
 
 
 @pytest.mark.parametrize("module, listed", [
-    ("mjx_maml.train", ["ML1:<task>", "MT1:<task>", "ML10", "MT10", "PAPER", *cli.META_WORLD_TASKS]),
+    ("mjx_maml.train", ["ML1:<task>", "MT1:<task>", "ML10", "MT10", "PAPER", *envs.TASK_NAMES]),
     ("mjx_maml.evaluate", ["variants", "metaworld", "Meta-World's metalearning_evaluation", "adam", "sgd"]),
 ])
 def test_help_is_fast_and_lists_the_choices(module, listed):
@@ -406,8 +421,9 @@ def test_help_is_fast_and_lists_the_choices(module, listed):
 
 def test_help_listing_matches_the_envs():
     """--help's task families are the envs', and a task set is said to be unavailable exactly when it is."""
-    import envs
     import envs.benchmarks
+
+    from mjx_maml import cli
 
     assert cli.META_WORLD_TASKS == envs.TASK_NAMES
     for name, summary in cli.TASK_SETS.items():
