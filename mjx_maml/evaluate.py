@@ -261,14 +261,11 @@ def reused_baseline(path: Path, result: dict) -> dict:
 
 
 def family_lines(label: str, section: dict, families: list[str]) -> list[str]:
-    """One progress line per family (and "all"): success and return at the first and last reported step."""
-    first, last = section["steps"][0], section["steps"][-1]
-    lines = []
-    for f in (*families, "all"):
-        success, ret = section["success"][f], section["return"][f]
-        lines.append(f"{label} {f}: success {100 * success[0]['mean']:.1f}% at k={first} -> "
-                     f"{100 * success[-1]['mean']:.1f}% at k={last}; return {ret[0]['mean']:.1f} -> {ret[-1]['mean']:.1f}")
-    return lines
+    """One progress line per family (and "all"): success and mean return after each reported step."""
+    return [f"{label} {f}: success (return) " + ", ".join(f"k={k} {100 * success['mean']:.1f}% ({ret['mean']:.1f})"
+                                         for k, success, ret in zip(section["steps"], section["success"][f],
+                                                                    section["return"][f]))
+            for f in (*families, "all")]
 
 
 def write_outputs(result: dict, run: Run, out_dir: Path, figures: bool) -> list[Path]:

@@ -102,7 +102,7 @@ def bad_out_dirs(tmp_path: Path) -> dict[str, Path]:
 @pytest.mark.parametrize("case", [0, 1])
 def test_train_refuses_a_file_out_dir_at_once(case, tmp_path, monkeypatch, capsys):
     message, out = list(bad_out_dirs(tmp_path).items())[case]
-    monkeypatch.setattr(train, "load_algorithm", must_not_run)
+    monkeypatch.setattr(train, "load_algorithm", must_not_run, raising=False)
     assert exit_code(train.main, [*TRAIN_ARGS, "--iterations", "2", "--out-dir", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [err[0]] and err[0].startswith("mjx_maml.train: error: --out-dir") and message in err[0]
@@ -133,7 +133,7 @@ def read_only_dir(tmp_path: Path) -> Path:
 def test_unwritable_out_dirs_are_refused(finished_run, tmp_path, monkeypatch, capsys):
     locked = read_only_dir(tmp_path)
     try:
-        monkeypatch.setattr(train, "load_algorithm", must_not_run)
+        monkeypatch.setattr(train, "load_algorithm", must_not_run, raising=False)
         monkeypatch.setattr(evaluate, "maml_curve", must_not_run)
         assert exit_code(train.main, [*TRAIN_ARGS, "--out-dir", str(locked / "run")]) == 2
         assert exit_code(evaluate.main, ["--run-dir", str(finished_run.out_dir), "--out-dir", str(locked), *EVAL_ARGS]) == 2
@@ -271,18 +271,20 @@ def run_cli(*args: str, **kwargs) -> subprocess.CompletedProcess:
 
 
 def test_unreadable_checkpoints_give_one_line_not_tensorstore_dumps(finished_run, tmp_path):
-    """Garbage array metadata makes orbax's reads fail in coroutines and threads that print ~100 lines
-    of asyncio tracebacks and TensorStore specs to stderr; none of it may show."""
+    """A deleted manifest makes orbax's error carry TensorStore's whole spec (~2000 characters); garbage
+    array metadata makes its abandoned reads print asyncio tracebacks and specs from other threads.
+    Neither may show: one short line names the newest checkpoint."""
     config = copy_run(finished_run, tmp_path)
-    for step in ("2", "3"):
-        (config.out_dir / "checkpoints" / step / "default" / "array_metadatas" / "process_0").write_bytes(b"garbage")
+    (config.out_dir / "checkpoints" / "3" / "default" / "manifest.ocdbt").unlink()
+    (config.out_dir / "checkpoints" / "2" / "default" / "array_metadatas" / "process_0").write_bytes(b"garbage")
     run = run_cli("mjx_maml.train", *TRAIN_ARGS, "--iterations", "4", "--checkpoint-every", "1", "--out-dir",
                   str(config.out_dir), "--resume", timeout=300)
     assert run.returncode == 2
     assert run.stderr.strip().splitlines() == [run.stderr.strip()], run.stderr[-3000:]
+    assert len(run.stderr) < 300 + 2 * len(str(config.out_dir)) and "tensorstore_spec" not in run.stderr, run.stderr
     assert run.stderr.startswith(f"mjx_maml.train: error: --resume: checkpoint {config.out_dir / 'checkpoints' / '3'} "
-                                 "is corrupt or incompatible (JSONDecodeError")
-    assert "the 1 older one(s) failed too" in run.stderr
+                                 "is corrupt or incompatible (ValueError: NOT_FOUND")
+    assert run.stderr.strip().endswith("the 1 older one(s) failed too")
 
 
 def test_kill_during_a_checkpoint_write_then_resume(tmp_path):
@@ -368,9 +370,10 @@ def test_evaluate_reports_progress_writes_atomically_and_ends_with_a_summary(fin
     assert exit_code(evaluate.main, ["--run-dir", str(finished_run.out_dir), "--out-dir", str(out), *EVAL_ARGS]) == 0
     captured = capsys.readouterr()
     for stage in (f"loading the run in {finished_run.out_dir}", "maml curve: compiling one call over 2 tasks",
-                  "maml curve: compiled in", "maml reach: success", "wrote", "PPO baseline: compiled in",
-                  "PPO reach: success", "wrote eval.json, table.md, adaptation.png, learning_curves.png"):
+                  "maml curve: compiled in", "maml reach: success (return) k=0 ", "wrote", "PPO baseline: compiled in",
+                  "PPO reach: success (return) k=0 ", "wrote eval.json, table.md, adaptation.png, learning_curves.png"):
         assert f"mjx_maml.evaluate: {stage}" in captured.err
+    assert "maml all: success (return) k=0 " in captured.err and ", k=1 " in captured.err
     summary = captured.out.strip().splitlines()[-1]
     assert summary.startswith(f"done: {finished_run.out_dir} (iteration 3) on 1 test families, success over all: "
                               "PPO 1 steps")
@@ -386,7 +389,9 @@ def test_interrupted_evaluation_keeps_the_meta_learner_results(finished_run, tmp
 
     monkeypatch.setattr(evaluate, "ppo_curve", interrupted)
     out = tmp_path / "eval"
-    assert exit_code(evaluate.main, ["--run-dir", str(finished_run.out_dir), "--out-dir", str(out), *EVAL_ARGS]) == 130
+    with pytest.raises((SystemExit, KeyboardInterrupt)) as exc:  # KeyboardInterrupt: not handled (must not end pytest)
+        evaluate.main(["--run-dir", str(finished_run.out_dir), "--out-dir", str(out), *EVAL_ARGS])
+    assert exc.type is SystemExit and exc.value.code == 130
     assert "interrupted" in capsys.readouterr().err
     result = json.loads((out / "eval.json").read_text())
     assert result["complete"] is False and "ppo" not in result
