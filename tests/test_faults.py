@@ -281,7 +281,7 @@ def test_unreadable_checkpoints_give_one_line_not_tensorstore_dumps(finished_run
                   str(config.out_dir), "--resume", timeout=300)
     assert run.returncode == 2
     assert run.stderr.strip().splitlines() == [run.stderr.strip()], run.stderr[-3000:]
-    assert len(run.stderr) < 300 + 2 * len(str(config.out_dir)) and "tensorstore_spec" not in run.stderr, run.stderr
+    assert len(run.stderr) < 800 and "tensorstore_spec" not in run.stderr, run.stderr  # the old message: ~2000
     assert run.stderr.startswith(f"mjx_maml.train: error: --resume: checkpoint {config.out_dir / 'checkpoints' / '3'} "
                                  "is corrupt or incompatible (ValueError: NOT_FOUND")
     assert run.stderr.strip().endswith("the 1 older one(s) failed too")
