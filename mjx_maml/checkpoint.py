@@ -27,6 +27,7 @@ import os
 import sys
 import tempfile
 import time
+import traceback
 from pathlib import Path
 from typing import Any
 
@@ -46,9 +47,10 @@ class CheckpointError(ValueError):
 
 
 class StderrCapture:
-    """Redirects file descriptor 2 (native code's stderr) and `sys.stderr` (Python's, which need not
-    be fd 2, e.g. under pytest or in a notebook) into one temporary file while active; `text` holds
-    what was captured once the block ends."""
+    """Redirects file descriptor 2 (native code's stderr), `sys.stderr` (Python's, which need not be
+    fd 2, e.g. under pytest or in a notebook) and `sys.unraisablehook` (exceptions Python can only
+    report, e.g. of callbacks on a closed event loop) into one temporary file while active; `text`
+    holds what was captured once the block ends."""
 
     def __init__(self) -> None:
         self.text = ""
@@ -58,9 +60,14 @@ class StderrCapture:
         self._buffer = tempfile.TemporaryFile()
         self._saved = os.dup(2)
         os.dup2(self._buffer.fileno(), 2)
-        self._saved_stream = sys.stderr
+        self._saved_stream, self._saved_hook = sys.stderr, sys.unraisablehook
         sys.stderr = open(self._buffer.fileno(), "w", buffering=1, closefd=False, errors="replace")
+        sys.unraisablehook = self._unraisable
         return self
+
+    def _unraisable(self, unraisable: Any) -> None:
+        print(f"Exception ignored in: {unraisable.object!r}", file=sys.stderr)
+        traceback.print_exception(unraisable.exc_type, unraisable.exc_value, unraisable.exc_traceback, file=sys.stderr)
 
     def settle(self, quiet_s: float = 0.3, max_s: float = 5.0) -> None:
         """Waits until nothing more is printed for `quiet_s` (at most `max_s`), collecting garbage, so
@@ -76,7 +83,7 @@ class StderrCapture:
 
     def __exit__(self, *exc_info: object) -> None:
         sys.stderr.close()
-        sys.stderr = self._saved_stream
+        sys.stderr, sys.unraisablehook = self._saved_stream, self._saved_hook
         os.dup2(self._saved, 2)
         os.close(self._saved)
         self._buffer.seek(0)
