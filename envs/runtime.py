@@ -14,8 +14,11 @@ flags set later have no effect, and `configure` raises rather than pretend other
 
 from __future__ import annotations
 
+import contextlib
 import importlib.metadata
+import io
 import os
+import sys
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
@@ -29,6 +32,31 @@ CACHE_DIR_VAR = "MJX_MAML_JAX_CACHE"
 MIN_COMPILE_TIME_S = 1.0  # compiles shorter than this are not cached (JAX's own default)
 
 _warned_unconfigured = False
+
+# mujoco.mjx prints these two lines (to stdout, with `print`) on import when warp-lang is missing;
+# they matter only to its warp backend, which MJX picks only where MJX_GPU_DEFAULT_WARP=true asks
+# for it (the envs never pass impl="warp").
+WARP_NOTICES: tuple[str, ...] = ("Failed to import warp:", "Failed to import mujoco_warp:")
+
+
+def warp_requested() -> bool:
+    """Whether MJX is asked to pick its warp backend (`MJX_GPU_DEFAULT_WARP=true`)."""
+    return os.environ.get("MJX_GPU_DEFAULT_WARP", "").lower() == "true"
+
+
+def import_mjx_quietly() -> None:
+    """Imports `mujoco.mjx` with its `Failed to import warp` notices dropped from stdout (other output
+    passes through), unless the warp backend is requested; a no-op once mujoco.mjx is imported.
+    `envs` calls it on import, before any of its modules imports MJX."""
+    if "mujoco.mjx" in sys.modules or warp_requested():
+        return
+    captured = io.StringIO()
+    try:
+        with contextlib.redirect_stdout(captured):
+            import mujoco.mjx  # noqa: F401
+    finally:
+        kept = [line for line in captured.getvalue().splitlines(keepends=True) if not line.startswith(WARP_NOTICES)]
+        sys.stdout.write("".join(kept))
 
 
 def _jaxlib_version() -> tuple[int, ...] | None:
