@@ -1,4 +1,4 @@
-"""`SawyerEnv`: the step pipeline, observation and reset shared by every Meta-World task (spec 1.4-1.7).
+"""`SawyerEnv`: the step pipeline, observation and reset shared by every Meta-World task (docs/metaworld.md §1.4-1.7).
 
 A task module subclasses `SawyerEnv` and provides its scene (`scene_spec`), its task-vector ranges,
 where its objects go for a task vector (`layout`), what it observes of them (`object_pose`) and its
@@ -218,7 +218,7 @@ class SawyerEnv:
         return State(data=data, obs=obs, reward=zero, done=zero, metrics={"success": zero, "reward": zero}, info=info)
 
     def step(self, state: State, action: jax.Array) -> State:
-        """One Meta-World step: mocap increment, 5 physics substeps, observation, reward (spec 1.4)."""
+        """One Meta-World step: mocap increment, 5 physics substeps, observation, reward (docs/metaworld.md §1.4)."""
         action = sanitize_action(action)
         data = state.data
         target = jnp.clip(data.mocap_pos[0] + action[:3] * ACTION_SCALE, np.asarray(self.mocap_low), MOCAP_HIGH)

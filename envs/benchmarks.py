@@ -1,6 +1,6 @@
 """Meta-World's benchmark task sets (ML1, MT1, ML10, MT10, PAPER) with its own seeded task vectors.
 
-Meta-World builds a benchmark's tasks on the host with NumPy's legacy global RNG (spec section 1.9):
+Meta-World builds a benchmark's tasks on the host with NumPy's legacy global RNG (docs/metaworld.md §3.2):
 seed it, then for each env, in benchmark order, call `reset()` 50 times and keep each `_last_rand_vec`.
 Every `reset()` runs `reset_model()` twice, and each run draws one vector plus any rejection redraws,
 keeping the last. `meta_world_rand_vecs` replays exactly those draws, so the same seed gives the same

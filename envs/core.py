@@ -43,7 +43,7 @@ class State:
 
     Attributes:
       data: the `mjx.Data` of the physics.
-      obs: (39,) float32 observation, layout of Meta-World v3 (spec section 1.5).
+      obs: (39,) float32 observation, layout of Meta-World v3 (docs/metaworld.md §1.5).
       reward: () float32 in [0, 10], Meta-World reward v2 of the last step (0 after reset).
       done: () float32, 1.0 once the episode is truncated (Meta-World never terminates).
       metrics: per-step scalars for logging (`success`, `reward`).

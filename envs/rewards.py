@@ -1,4 +1,4 @@
-"""Meta-World's reward utilities (spec section 1.8) as pure jnp functions.
+"""Meta-World's reward utilities (docs/metaworld.md §1.8) as pure jnp functions.
 
 All positions are world-frame metres; every function works on unbatched values and `vmap`s.
 """
@@ -44,7 +44,7 @@ def hamacher_product(a, b):
 
 
 def rect_prism_tolerance(curr, zero, one):
-    """Product of per-axis fractions (curr - zero) / (one - zero) inside the box, else 1 (spec 1.8)."""
+    """Product of per-axis fractions (curr - zero) / (one - zero) inside the box, else 1 (docs/metaworld.md §1.8)."""
     lo, hi = jnp.minimum(zero, one), jnp.maximum(zero, one)
     inside = jnp.all((lo <= curr) & (curr <= hi))
     return jnp.where(inside, jnp.prod((curr - zero) / (one - zero)), 1.0)

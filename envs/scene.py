@@ -1,6 +1,6 @@
 """Builds the MJX scene of a task: Meta-World's Sawyer, the table, the mocap weld and the task's objects.
 
-The scene follows spec section 1 with three changes made for MJX speed, each kept within the measured
+The scene follows docs/metaworld.md §1 with three changes made for MJX speed, each kept within the measured
 behaviour of Meta-World:
 - Collision uses primitives only and explicit `<contact><pair>`s: only geoms that must touch may
   collide (gripper claws/pads against the table and the task's objects, objects against the table).
@@ -162,7 +162,7 @@ SETTLE_STEPS = 50  # `_reset_hand`: 50 x frame_skip substeps with the mocap at h
 
 @dataclasses.dataclass(frozen=True)
 class SettledState:
-    """The robot and objects after Meta-World's reset settle (spec section 1.6), from qpos0.
+    """The robot and objects after Meta-World's reset settle (docs/metaworld.md §1.6), from qpos0.
 
     Attributes are numpy arrays: qpos (nq,), qvel (nv,), tcp (3,), left_pad/right_pad (3,) pad body
     positions, hand (3,) hand body position.

@@ -7,7 +7,7 @@ Run once in the reference venv (metaworld==3.1.1 + mujoco==3.3.0, see record_met
 The script compiles Meta-World's own `sawyer_push_v3.xml` and copies, from the compiled model, every
 dynamic quantity of the robot: body frames, inertials (mass, centre, principal inertia and frame), joint
 axes, ranges, damping and armature, and the gripper's claw+pad boxes (merged into one box per finger) and end-effector sites. Meshes are
-dropped (the arm links never collide in Meta-World, spec section 1.2), bodies that carry no mass and no
+dropped (the arm links never collide in Meta-World, docs/metaworld.md §1.2), bodies that carry no mass and no
 joint are dropped, and the `right_hand` collision mesh is replaced by its bounding box. The result is
 the robot only; `envs/scene.py` adds the table, walls, mocap weld, actuators and task objects.
 """

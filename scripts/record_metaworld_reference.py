@@ -91,7 +91,7 @@ from metaworld.sawyer_xyz_env import SawyerXYZEnv  # noqa: E402
 
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
-# ML10 train + test, MT10 and the extra single tasks of the project spec (section 2).
+# ML10 train + test, MT10 and the extra single tasks of docs/metaworld.md §2.
 ALL_TASKS = [
     "reach-v3",
     "push-v3",

@@ -1,4 +1,4 @@
-"""The free cylinder that reach, push and pick-place share (spec 2.1-2.3): its MJCF and observation."""
+"""The free cylinder that reach, push and pick-place share (docs/metaworld.md §2.1-2.3): its MJCF and observation."""
 
 from envs import scene
 from envs.base import SawyerEnv, scipy_quat_from_matrix

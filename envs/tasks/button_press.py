@@ -1,4 +1,4 @@
-"""button-press-v3 (spec 2.17): push the button (facing the robot) in past its soft -0.06 limit."""
+"""button-press-v3 (docs/metaworld.md §2.17): push the button (facing the robot) in past its soft -0.06 limit."""
 
 import jax.numpy as jnp
 

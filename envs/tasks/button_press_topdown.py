@@ -1,4 +1,4 @@
-"""button-press-topdown-v3 (spec 2.7): press the upward-facing button down past its soft -0.06 limit."""
+"""button-press-topdown-v3 (docs/metaworld.md §2.7): press the upward-facing button down past its soft -0.06 limit."""
 
 import jax.numpy as jnp
 import numpy as np

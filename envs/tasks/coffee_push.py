@@ -1,4 +1,4 @@
-"""coffee-push-v3 (spec 2.18): push the mug across the table to the spot under the coffee machine's spout.
+"""coffee-push-v3 (docs/metaworld.md §2.18): push the mug across the table to the spot under the coffee machine's spout.
 
 Meta-World declares the mug before the robot; here the robot comes first, so the mug's free joint is
 qpos[9:16] (Meta-World: qpos[0:7]). The machine's button slide is left out (nothing touches it).

@@ -1,4 +1,4 @@
-"""door-open-v3 (spec 2.4): swing the door open (handle x within 8 cm of the goal) by hooking its handle."""
+"""door-open-v3 (docs/metaworld.md §2.4): swing the door open (handle x within 8 cm of the goal) by hooking its handle."""
 
 import jax.numpy as jnp
 import numpy as np

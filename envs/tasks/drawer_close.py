@@ -1,4 +1,4 @@
-"""drawer-close-v3 (spec 2.6): push the pulled-out drawer shut (handle point within 6.5 cm of closed)."""
+"""drawer-close-v3 (docs/metaworld.md §2.6): push the pulled-out drawer shut (handle point within 6.5 cm of closed)."""
 
 import jax.numpy as jnp
 

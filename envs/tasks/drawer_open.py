@@ -1,4 +1,4 @@
-"""drawer-open-v3 (spec 2.5): pull the drawer fully open (to its soft -0.16 limit) by its handle."""
+"""drawer-open-v3 (docs/metaworld.md §2.5): pull the drawer fully open (to its soft -0.16 limit) by its handle."""
 
 import jax.numpy as jnp
 

@@ -1,4 +1,4 @@
-"""handle-pull-v3 (spec 2.13): pull the handle up from its lowest position to within 5 cm of the top."""
+"""handle-pull-v3 (docs/metaworld.md §2.13): pull the handle up from its lowest position to within 5 cm of the top."""
 
 import jax.numpy as jnp
 

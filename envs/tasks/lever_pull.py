@@ -1,4 +1,4 @@
-"""lever-pull-v3 (spec 2.15): lift the lever to point straight up (within pi/24), far past its soft limit."""
+"""lever-pull-v3 (docs/metaworld.md §2.15): lift the lever to point straight up (within pi/24), far past its soft limit."""
 
 import jax.numpy as jnp
 import numpy as np

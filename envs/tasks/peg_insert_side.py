@@ -1,4 +1,4 @@
-"""peg-insert-side-v3 (spec 2.8): pick the peg up and push its head sideways into the hole of a box.
+"""peg-insert-side-v3 (docs/metaworld.md §2.8): pick the peg up and push its head sideways into the hole of a box.
 
 The peg is a free box (long axis world x) with an inertia of 1e5 (Meta-World's), so it effectively only
 translates. The box fixture (`box`, turned ~90 deg about z, placed per task) is built from the four

@@ -1,4 +1,4 @@
-"""pick-place-v3 (spec 2.3): pick the cylinder up and carry it to a goal in the air (within 7 cm)."""
+"""pick-place-v3 (docs/metaworld.md §2.3): pick the cylinder up and carry it to a goal in the air (within 7 cm)."""
 
 import jax.numpy as jnp
 

@@ -1,4 +1,4 @@
-"""push-v3 (spec 2.2): push the cylinder across the table to a goal within 5 cm."""
+"""push-v3 (docs/metaworld.md §2.2): push the cylinder across the table to a goal within 5 cm."""
 
 import jax.numpy as jnp
 

@@ -1,4 +1,4 @@
-"""reach-v3 (spec 2.1): bring the gripper's tool-centre point within 5 cm of a goal in the air."""
+"""reach-v3 (docs/metaworld.md §2.1): bring the gripper's tool-centre point within 5 cm of a goal in the air."""
 
 import jax.numpy as jnp
 

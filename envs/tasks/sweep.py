@@ -1,4 +1,4 @@
-"""sweep-v3 (spec 2.11): sweep the cube sideways along the table to x = 0.5 (within 5 cm of the goal)."""
+"""sweep-v3 (docs/metaworld.md §2.11): sweep the cube sideways along the table to x = 0.5 (within 5 cm of the goal)."""
 
 import jax.numpy as jnp
 

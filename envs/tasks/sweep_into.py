@@ -1,4 +1,4 @@
-"""sweep-into-v3 (spec 2.12): sweep the cube into the hole of the table (xy within 5 cm of its centre)."""
+"""sweep-into-v3 (docs/metaworld.md §2.12): sweep the cube into the hole of the table (xy within 5 cm of its centre)."""
 
 import jax.numpy as jnp
 import numpy as np

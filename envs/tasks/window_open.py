@@ -1,4 +1,4 @@
-"""window-open-v3 (spec 2.9): slide the window pane open (+x) until its handle is within 5 cm of the goal."""
+"""window-open-v3 (docs/metaworld.md §2.9): slide the window pane open (+x) until its handle is within 5 cm of the goal."""
 
 import jax.numpy as jnp
 
