@@ -5,7 +5,7 @@
 lists them. A task set provides `TaskSetLike`: its train/test families, their task variants, jittable
 meta-batch sampling and `make_env(families, group_size)`, the batch env that steps them.
 
-Meta-World builds a benchmark's tasks on the host with NumPy's legacy global RNG (spec section 1.9):
+Meta-World builds a benchmark's tasks on the host with NumPy's legacy global RNG (docs/metaworld.md §3.2):
 seed it, then for each env, in benchmark order, call `reset()` 50 times and keep each `_last_rand_vec`.
 Every `reset()` runs `reset_model()` twice, and each run draws one vector plus any rejection redraws,
 keeping the last. `meta_world_rand_vecs` replays exactly those draws, so the same seed gives the same

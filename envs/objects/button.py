@@ -1,4 +1,4 @@
-"""The spring-loaded button in its box that button-press and button-press-topdown share (spec 2.7, 2.17)."""
+"""The spring-loaded button in its box that button-press and button-press-topdown share (docs/metaworld.md §2.7, §2.17)."""
 
 BUTTON_START = (0.0, -0.1935, 0.0)  # site `buttonStart` on `box`
 HOLE = (0.0, -0.1, 0.0)  # site `hole` on `box`

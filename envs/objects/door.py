@@ -1,4 +1,4 @@
-"""The safe and its hinged door that door-open and door-close share (spec 2.4): MJCF, task vector, observation."""
+"""The safe and its hinged door that door-open and door-close share (docs/metaworld.md §2.4): MJCF, task vector, observation."""
 
 from envs.sawyer import SawyerEnv, scipy_quat_from_matrix
 

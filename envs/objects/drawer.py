@@ -1,4 +1,4 @@
-"""The drawer that drawer-close and drawer-open share (spec 2.5-2.6): its MJCF, pairs and task vector."""
+"""The drawer that drawer-close and drawer-open share (docs/metaworld.md §2.5-2.6): its MJCF, pairs and task vector."""
 
 from envs import scene
 from envs.sawyer import SawyerEnv
