@@ -61,9 +61,10 @@ DESCRIPTION = (
 
 # Settings that do not change the numbers of a run; every other field must match on --resume.
 # The device layout does not change the numbers either: the meta-batch splits the same way over any
-# device count (see mjx_maml.agents.maml).
+# device count (see mjx_maml.agents.maml). `imports` only registers extensions (a resume imports the
+# saved ones again).
 RESUMABLE_FIELDS = (
-    "iterations", "checkpoint_every", "out_dir", "resume",
+    "iterations", "checkpoint_every", "out_dir", "resume", "imports",
     "devices", "cpu_devices", "coordinator_address", "num_processes", "process_id",
 )
 
@@ -273,11 +274,18 @@ def check_run_dir(config: TrainConfig) -> int | None:
     return None
 
 
+def saved_imports(config: TrainConfig) -> tuple[str, ...]:
+    """The --imports a resumed run was started with (its config.json), so a resume needs not repeat them."""
+    if not config.resume:
+        return ()
+    return tuple(json.loads((config.out_dir / "config.json").read_text()).get("imports", ()))
+
+
 def load_algorithm(config: TrainConfig) -> tuple[Any, Any]:
     """(the registered algorithm, its settings): imports the envs (quietly), the --imports modules and
     the algorithm registry. Starts no JAX backend."""
     cli.import_envs()
-    import_modules(config.imports)
+    import_modules(config.imports + saved_imports(config))
     from mjx_maml.learner import get_algorithm
 
     return get_algorithm(config.algorithm), config.algorithm_config

@@ -10,6 +10,7 @@ import pytest
 import envs.task_sets
 from mjx_maml import advantages
 from mjx_maml.agents.maml import MAMLConfig, MAMLLearner
+from mjx_maml.agents.maml_config import PAPER_SETTINGS
 from tests import pointmass  # noqa: F401  (registers the task set "test:pointmass")
 
 
@@ -54,8 +55,10 @@ def test_task_advantages_are_normalised(baseline):
     assert abs(float(adv.mean())) < 1e-5 and float(adv.std()) == pytest.approx(1.0, rel=1e-4)
 
 
-def test_maml_improves_post_adaptation_on_the_point_mass():
-    config = MAMLConfig(meta_batch_size=10, episodes_per_task=10, horizon=50, hidden_sizes=(32, 32), outer_lr=0.003)
+@pytest.mark.parametrize("settings", [PAPER_SETTINGS, {}], ids=["paper", "default"])
+def test_maml_improves_post_adaptation_on_the_point_mass(settings):
+    config = MAMLConfig(**{**settings, "meta_batch_size": 10, "episodes_per_task": 10, "horizon": 50,
+                           "hidden_sizes": (32, 32), "outer_lr": 0.003})
     task_set = envs.task_sets.get("test:pointmass", 0)
     env = task_set.make_env(task_set.train_families, 100)
     learner = MAMLLearner(config, env, task_set)

@@ -22,7 +22,10 @@ OUTER_STEPS: tuple[str, ...] = ("ppo", "trpo")
 
 @dataclasses.dataclass(frozen=True)
 class MAMLConfig:
-    """Hyper-parameters of MAML-PPO.
+    """Hyper-parameters of MAML-PPO. The defaults are the best measured configuration
+    (benchmarks/RESULTS.md §11: inner SGD at 0.1, one step; TRPO outer step; standardised
+    observations, a small-gain mean head and an initial action std of 0.5; the standardised linear
+    baseline); `PAPER_SETTINGS` are the seed paper's Table I.
 
     Sampling:
       meta_batch_size: tasks sampled per family per meta-iteration.
@@ -84,19 +87,19 @@ class MAMLConfig:
     episodes_per_task: int = 10
     horizon: int = 500
     hidden_sizes: tuple[int, ...] = (100, 100)
-    init_log_std: float = 0.0
-    output_init_scale: float = 1.0
-    normalize_obs: bool = False
+    init_log_std: float = -0.7
+    output_init_scale: float = 0.01
+    normalize_obs: bool = True
     adapt_steps: int = 1
-    ppo_epochs: int = 3
-    inner_lr: float = 0.01
+    ppo_epochs: int = 1
+    inner_lr: float = 0.1
     inner_step: InnerStep = "sgd"
     inner_kl_target: float = 0.01
     learn_inner_lr: bool = False
     estimator: Estimator = "lvc"
     first_order: bool = False
     clip: float = 0.1
-    outer_step: OuterStep = "ppo"
+    outer_step: OuterStep = "trpo"
     outer_lr: float = 0.01
     outer_epochs: int = 1
     outer_kl_stop: float = 0.0
@@ -107,7 +110,7 @@ class MAMLConfig:
     line_search_ratio: float = 0.8
     gamma: float = 0.99
     gae_lambda: float = 1.0
-    baseline: Baseline = "linear"
+    baseline: Baseline = "linear_std"
     baseline_ridge: float = 0.1
     baseline_holdout: bool = False
 
