@@ -22,6 +22,8 @@ def main() -> None:
     parser.add_argument("--num-processes", type=int, default=1)
     parser.add_argument("--process-id", type=int, default=0)
     parser.add_argument("--task-set", default="test:pointmass2")
+    parser.add_argument("--settings", choices=("paper", "default"), default="paper",
+                        help="MAML-PPO's settings: the paper's (Adam outer step) or the default (TRPO outer step)")
     args = parser.parse_args()
     os.environ["XLA_FLAGS"] = f"--xla_force_host_platform_device_count={args.cpu_devices}"
 
@@ -33,10 +35,12 @@ def main() -> None:
 
     import envs.task_sets
     from mjx_maml.agents.maml import MAMLConfig, MAMLLearner
+    from mjx_maml.agents.maml_config import PAPER_SETTINGS
     from mjx_maml.sharding import device_mesh
     from tests import pointmass
 
-    config = MAMLConfig(meta_batch_size=4, episodes_per_task=2, horizon=12, hidden_sizes=(16,))
+    settings = PAPER_SETTINGS if args.settings == "paper" else {}
+    config = MAMLConfig(**{**settings, "meta_batch_size": 4, "episodes_per_task": 2, "horizon": 12, "hidden_sizes": (16,)})
     mesh = device_mesh(args.devices or None)
     n_devices = mesh.devices.size
     task_set = envs.task_sets.get(args.task_set, 0)

@@ -204,7 +204,7 @@ def test_meta_gradient_matches_finite_differences_for_the_inner_step_variants(ch
         if config.adapt_steps == 2:  # the second step fitted on other (here: the post-adaptation) data
             inner, inner_adv = jax.tree.map(lambda a, b: jnp.concatenate([a, b[None]]), (inner, inner_adv), (post, post_adv))
         stats = None
-        if config.normalize_obs:
+        if changes.get("normalize_obs"):  # the other variants on raw observations, as their data was sampled
             stats = ObsStats.init(39).update(post.obs)
             stats = jax.tree.map(lambda x: x.astype(jnp.float64), stats)
         loss = jax.jit(lambda t: learner.meta_loss(t, inner, inner_adv, post, post_adv, obs_stats=stats))

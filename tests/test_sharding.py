@@ -44,6 +44,19 @@ def test_two_host_devices_split_the_batch_and_match_one_device():
     np.testing.assert_allclose(one["post_return"], two["post_return"], rtol=1e-5)
 
 
+def test_the_trpo_outer_step_splits_over_devices_like_one_device():
+    """The default settings' TRPO step: gradients and Fisher-vector products averaged over 2 devices.
+    Conjugate gradient in float32 amplifies the rounding differences of the two reductions (measured:
+    3e-3 relative in the params after one step), so params agree to 2e-2; the rollouts before the
+    step agree to float rounding."""
+    one = result(run_worker("--devices", "1", "--cpu-devices", "2", "--settings", "default"))
+    two = result(run_worker("--devices", "2", "--cpu-devices", "2", "--settings", "default"))
+    assert two["params_sharding_devices"] == 2 and two["params_fully_replicated"]
+    np.testing.assert_allclose(one["post_return"], two["post_return"], rtol=1e-5)
+    for a, b in zip(one["params"], two["params"]):
+        np.testing.assert_allclose(a, b, rtol=2e-2, atol=1e-4)
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
