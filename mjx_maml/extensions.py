@@ -1,4 +1,4 @@
-"""Modules that extend the project from outside it: `--imports a.b,c.d` on the command lines.
+"""Modules that extend the project from outside it: `--imports a.b c.d` on the train command line.
 
 Importing such a module runs its registrations (`envs.register` for a task family, a task-set
 registration, `mjx_maml.learner.register_algorithm` for an algorithm). A run records its imports in

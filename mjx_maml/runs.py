@@ -81,14 +81,14 @@ def load_run(run_dir: Path, step: int = 0) -> Run:
     """
     import envs.task_sets
     from mjx_maml.checkpoint import CheckpointError, Checkpointer
-    from mjx_maml.learner import get_algorithm
+    from mjx_maml.learner import get_algorithm, settings_field
 
     run_dir = Path(run_dir)
     saved = read_config(run_dir)
     import_modules(saved.get("imports", []))
     algorithm_name = saved.get("algorithm", "maml")
     algorithm = get_algorithm(algorithm_name)
-    settings_key = algorithm.settings_field or algorithm_name
+    settings_key = settings_field(algorithm_name)
     config_path = run_dir / "config.json"
     try:
         config = config_from_json(algorithm.config_type, saved[settings_key])

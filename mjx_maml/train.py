@@ -78,7 +78,7 @@ class TrainConfig:
       algorithm: the registered algorithm to train (`mjx_maml.learner`); its settings are the field
         of the same name ("maml": --meta-batch-size, --inner-lr, ...) or the one its registration
         names (`Algorithm.settings_field`).
-      imports: modules to import first, comma separated, which register extra task families, task
+      imports: modules to import first (space separated), which register extra task families, task
         sets or algorithms (e.g. examples.battery_removal); recorded in config.json.
       seed: seeds the policy init, task sampling, rollouts and the task set's variants.
       iterations: total meta-iterations (a resumed run continues up to this count).

@@ -7,8 +7,9 @@ A plain-Python module (no JAX import), so command lines can parse and validate s
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import Literal
+
+from mjx_maml.validation import check_finite_fields
 
 Estimator = Literal["lvc", "naive", "dice"]
 ESTIMATORS: tuple[str, ...] = ("lvc", "naive", "dice")
@@ -122,10 +123,7 @@ class MAMLConfig:
                 raise ValueError(f"{name} must be a positive integer; got {value!r}")
         if not self.hidden_sizes or any(not isinstance(w, int) or w <= 0 for w in self.hidden_sizes):
             raise ValueError(f"hidden_sizes must be a non-empty tuple of positive integers; got {self.hidden_sizes!r}")
-        for f in dataclasses.fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, float) and not math.isfinite(value):
-                raise ValueError(f"{f.name} must be a finite number; got {value!r}")
+        check_finite_fields(self)
         for name in ("inner_lr", "outer_lr", "clip", "output_init_scale", "inner_kl_target", "outer_max_kl", "baseline_ridge"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0; got {getattr(self, name)!r}")
