@@ -132,3 +132,21 @@ def test_checkpoint_is_written_to_a_temporary_dir_then_renamed(tmp_path, monkeyp
     final = str((tmp_path / "ck" / "4").absolute())
     assert (final + ".orbax-checkpoint-tmp", final) in [(src.split("-tmp")[0] + "-tmp", dst) for src, dst in renames]
     assert checkpointer.latest_step() == 4
+
+
+def test_presets_pick_the_algorithm_settings_and_later_options_override_them():
+    from mjx_maml.agents.maml_config import PAPER_SETTINGS
+    from mjx_maml.train import preset_config, split_preset
+
+    assert split_preset(["--iterations", "3"]) == ("default", ["--iterations", "3"])
+    assert split_preset(["--preset", "paper", "--inner-lr", "0.05"]) == ("paper", ["--inner-lr", "0.05"])
+    assert split_preset(["--preset=paper"]) == ("paper", [])
+    paper = preset_config("paper").maml
+    assert all(getattr(paper, k) == v for k, v in PAPER_SETTINGS.items())
+    assert (paper.meta_batch_size, paper.episodes_per_task, paper.horizon) == (10, 4, 150)  # the run's size stays
+    default = preset_config("default").maml
+    assert default == TrainConfig().maml and default.outer_step == "trpo" and default.inner_lr == 0.1
+    with pytest.raises(ValueError, match="unknown preset 'fast'; allowed: default"):
+        split_preset(["--preset", "fast"])
+    with pytest.raises(ValueError, match="--preset needs a name"):
+        split_preset(["--preset"])

@@ -155,11 +155,15 @@ class MAMLLearner:
         optimizer = per_parameter_sgd(inner_lrs) if c.learn_inner_lr else optax.sgd(c.inner_lr)
         return make_update(policy, optimizer, objective, c.ppo_epochs), optimizer.init
 
+    def initial_inner_lrs(self, params: Any) -> Any:
+        """Per-parameter inner step sizes, all `inner_lr` (Meta-SGD's starting point)."""
+        return jax.tree.map(lambda x: jnp.full_like(x, self.config.inner_lr), params)
+
     def _init(self, rng: jax.Array) -> TrainState:
         """Fresh theta, step sizes, Adam state and statistics; the rest of `rng` is the running key."""
         init_rng, rng = jax.random.split(rng)
         params = self.policy.init(init_rng)
-        inner_lrs = jax.tree.map(lambda x: jnp.full_like(x, self.config.inner_lr), params)
+        inner_lrs = self.initial_inner_lrs(params)
         opt_state = self.optimizer.init(self._meta_params(params, inner_lrs))
         stats = ObsStats.init(self.env.observation_size)
         return TrainState(params, inner_lrs, opt_state, stats, rng, jnp.zeros((), jnp.int32))
@@ -202,7 +206,7 @@ class MAMLLearner:
             obs_stats: the frozen statistics (`normalize_obs`).
         """
         if inner_lrs is None and self.config.learn_inner_lr:
-            inner_lrs = jax.tree.map(lambda x: jnp.full_like(x, self.config.inner_lr), theta)
+            inner_lrs = self.initial_inner_lrs(theta)
         update, init_opt = self.inner_update(self.acting_policy(obs_stats), inner_lrs)
 
         def adapt_one(traj, adv):
