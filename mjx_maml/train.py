@@ -55,7 +55,7 @@ DESCRIPTION = (
     "Meta-train a meta-RL algorithm (MAML-PPO by default) on a task set; outputs in --out-dir.\n\n"
     + cli.task_sets_help()
     + "\n\nAlgorithms (--algorithm): maml (MAML-PPO, built in); others registered by the modules in --imports"
-    + "\n\n" + cli.listing("Presets (--preset NAME, before the other options, which override single settings)",
+    + "\n\n" + cli.listing("Presets (--preset NAME: the algorithm settings; options given beside it override single ones)",
                            {name: summary for name, (summary, _) in PRESETS.items()})
 )
 
