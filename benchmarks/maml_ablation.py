@@ -173,18 +173,21 @@ def summarize(args) -> None:
             if not seeds:
                 continue
             k_max = max(seeds[0]["success"])
-            cell = lambda k: t_interval([100 * s["success"][k] for s in seeds])  # noqa: E731
+            # success rates: the t-interval over seeds, clipped to [0, 100]
+            cell = lambda k: tuple(min(max(v, 0.0), 100.0) for v in t_interval([100 * s["success"][k] for s in seeds]))  # noqa: E731
             avg = lambda key: sum(s[key] for s in seeds) / len(seeds)  # noqa: E731
             gap = t_interval([100 * (s["success"][1] - s["success"][0]) for s in seeds])
             rows[f"{task_dir.name}/{arm}"] = {"seeds": seeds, "k0": cell(0), "k1": cell(1), f"k{k_max}": cell(k_max), "gap1": gap}
             fmt = lambda m: f"{m[0]:.1f} [{m[1]:.1f}, {m[2]:.1f}]" if not math.isnan(m[1]) else f"{m[0]:.1f}"  # noqa: E731
+            per_seed = lambda k: "/".join(f"{100 * s['success'][k]:.0f}" for s in seeds)  # noqa: E731
             table.append(
-                f"| {task_dir.name} | {arm} | {len(seeds)} | {fmt(cell(0))} | {fmt(cell(1))} | {fmt(cell(k_max))} | {fmt(gap)} "
+                f"| {task_dir.name} | {arm} | {len(seeds)} | {fmt(cell(0))} | {fmt(cell(1))} ({per_seed(1)}) "
+                f"| {fmt(cell(k_max))} ({per_seed(k_max)}) | {fmt(gap)} "
                 f"| {avg('inner_kl'):.1e} | {avg('outer_kl'):.1e} | {avg('env_steps') / 1e6:.2f} M "
                 f"| {avg('train_s') / 60:.1f} + {avg('eval_s') / 60:.1f} |"
             )
     header = (
-        "| task | arm | seeds | success k=0 % | k=1 % | k=K % | gap k=1 - k=0 (points) | inner KL | outer KL | env steps | train + eval min |\n"
+        "| task | arm | seeds | success k=0 % | k=1 % (per seed) | k=K % (per seed) | gap k=1 - k=0 (points) | inner KL | outer KL | env steps | train + eval min |\n"
         "|---|---|---|---|---|---|---|---|---|---|---|"
     )
     (args.out / "table.md").write_text(header + "\n" + "\n".join(table) + "\n")
