@@ -204,7 +204,7 @@ def main(argv: list[str] | None = None) -> None:
     r.add_argument("--tasks", nargs="+", default=["reach-v3", "push-v3"])
     r.add_argument("--arms", nargs="+", default=list(ARMS), choices=list(ARMS))
     r.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
-    r.add_argument("--iterations", type=int, default=100, help="meta-iterations per job (12 000 env steps each)")
+    r.add_argument("--iterations", type=int, default=80, help="meta-iterations per job (12 000 env steps each; 80: 0.96 M)")
     r.add_argument("--adapt-steps", type=int, default=5, help="K, fresh-data adaptation steps at meta-test")
     r.add_argument("--jobs", type=int, default=1, help="CPU jobs at a time")
     r.add_argument("--gpu-jobs", type=int, default=0, help="jobs at a time on the GPU, besides the CPU jobs")
