@@ -12,7 +12,8 @@ Pieces, the learner's stages, each separately jitted and timed on the outputs of
   adapt         the inner PPO steps: theta -> phi_i
   post_rollout  `rollout` with phi_i (the same compiled function as pre_rollout)
   post_adv      baseline + GAE of the post-adaptation data
-  outer         `outer_epochs` x (meta-gradient through the inner steps + Adam update)
+  outer         the outer step (`--outer-step`): TRPO (meta-gradient, CG over Hessian-vector products
+                through the inner steps, line search) or `outer_epochs` x (meta-gradient + Adam)
 and the total: the trainer's single jitted `meta_iteration` (what `mjx_maml.train` runs).
 
 Examples:
@@ -88,14 +89,17 @@ def setup(size: str, families_spec: str):
     return config, env, task_set, desc
 
 
-def pieces(learner: MAMLLearner):
-    """The meta-iteration's stages (`MAMLLearner`'s methods) as separately jitted functions."""
+def pieces(learner: MAMLLearner, obs_stats):
+    """The meta-iteration's stages (`MAMLLearner`'s methods) as separately jitted functions, with the
+    policy standardised by `obs_stats` as the trainer's iteration does."""
+    policy = learner.acting_policy(obs_stats)
     return (
         jax.jit(learner.sample),
-        jax.jit(learner.rollout),
+        jax.jit(lambda params, tasks, rngs: learner.rollout(params, tasks, rngs, policy)),
         jax.jit(learner.advantages),
-        jax.jit(learner.adapt),
-        jax.jit(learner.outer_step),
+        jax.jit(lambda theta, inner, inner_adv: learner.adapt(theta, inner, inner_adv, None, obs_stats)),
+        jax.jit(lambda params, opt_state, inner, inner_adv, post, post_adv: learner.outer_step(
+            params, None, opt_state, inner, inner_adv, post, post_adv, obs_stats)),
     )
 
 
@@ -156,21 +160,25 @@ def main(argv: list[str] | None = None) -> None:
     measure = functools.partial(timed, repeats=args.repeats, compile_only=args.compile_only)
 
     if not args.skip_pieces:
-        sample, do_rollout, task_adv, adapt, outer = pieces(learner)
-        tasks, pre_rngs, post_rngs = sample(jax.random.PRNGKey(1))
+        if config.adapt_steps != 1:
+            parser.error(f"the pieces time one inner step; this size has adapt_steps={config.adapt_steps} (use --skip-pieces)")
+        sample, do_rollout, task_adv, adapt, outer = pieces(learner, train_state.obs_stats)
+        tasks, keys = sample(jax.random.PRNGKey(1))  # keys (N, adapt_steps + 1, 2): one per rollout
         theta = train_state.params
         theta_per_task = jax.tree.map(lambda x: jnp.broadcast_to(x, (learner.n_tasks,) + x.shape), theta)
+        with_step_axis = functools.partial(jax.tree.map, lambda x: x[None])  # the inner data of K = 1 steps
         stages = {}
-        stages["pre_rollout"] = measure(do_rollout, theta_per_task, tasks, pre_rngs)
+        stages["pre_rollout"] = measure(do_rollout, theta_per_task, tasks, keys[:, 0])
         pre = stages["pre_rollout"][2]
         stages["pre_adv"] = measure(task_adv, pre)
         pre_adv = stages["pre_adv"][2]
-        stages["adapt"] = measure(adapt, theta, pre, pre_adv)
+        stages["adapt"] = measure(adapt, theta, with_step_axis(pre), pre_adv[None])
         phi = stages["adapt"][2]
-        stages["post_rollout"] = measure(do_rollout, phi, tasks, post_rngs)
+        stages["post_rollout"] = measure(do_rollout, phi, tasks, keys[:, 1])
         post = stages["post_rollout"][2]
         stages["post_adv"] = measure(task_adv, post)
-        stages["outer"] = measure(outer, theta, train_state.opt_state, pre, pre_adv, post, stages["post_adv"][2])
+        stages["outer"] = measure(outer, theta, train_state.opt_state, with_step_axis(pre), pre_adv[None], post,
+                                  stages["post_adv"][2])
         for name, (compile_s, run_s, _) in stages.items():
             result["pieces"][name] = {"compile_s": compile_s, "run_s": run_s}
             print(f"  {name:<13} {run_s:9.3f} s   (compile {compile_s:6.1f} s)", flush=True)
