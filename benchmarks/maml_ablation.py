@@ -27,7 +27,8 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
 # The run size of the trainer's default (ML1, 10 tasks x 4 episodes x 150 steps, before and after
-# adaptation: 12 000 env steps per meta-iteration).
+# adaptation: 12 000 env steps per meta-iteration); `--preset paper` + SIZE + "all" is the default
+# config (tests/test_train_config.py checks both).
 SIZE = ["--meta-batch-size", "10", "--episodes-per-task", "4", "--horizon", "150"]
 CHANGES = {
     "inner": ["--inner-lr", "0.1", "--ppo-epochs", "1"],
@@ -91,7 +92,6 @@ def run_job(out: Path, task: str, arm: str, seed: int, slot: list[int] | str, ar
                 "--seed", str(seed)]
     run.parent.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    deadline = args.deadline - time.time()
     for name, cmd in (("train", train), ("evaluate", evaluate)):
         left = args.deadline - time.time()
         if left < 30:
@@ -103,7 +103,6 @@ def run_job(out: Path, task: str, arm: str, seed: int, slot: list[int] | str, ar
                 return {"job": str(run), "status": f"{name} stopped at the time budget (resumable)"}
         if proc.returncode != 0:
             return {"job": str(run), "status": f"{name} failed ({proc.returncode}); see {log.name}"}
-    del deadline
     return {"job": str(run), "status": "done", "seconds": round(time.perf_counter() - t0, 1)}
 
 

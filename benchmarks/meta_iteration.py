@@ -8,7 +8,7 @@ Sizes:
 
 Pieces, the learner's stages, each separately jitted and timed on the outputs of the previous ones:
   pre_rollout   `rollout` with theta (reset + horizon steps of every env and the policy)
-  pre_adv       per-task linear baseline + GAE of the pre-adaptation data
+  pre_adv       per-task baseline fit + GAE of the pre-adaptation data
   adapt         the inner PPO steps: theta -> phi_i
   post_rollout  `rollout` with phi_i (the same compiled function as pre_rollout)
   post_adv      baseline + GAE of the post-adaptation data
@@ -97,10 +97,16 @@ def pieces(learner: MAMLLearner, obs_stats):
         jax.jit(learner.sample),
         jax.jit(lambda params, tasks, rngs: learner.rollout(params, tasks, rngs, policy)),
         jax.jit(learner.advantages),
-        jax.jit(lambda theta, inner, inner_adv: learner.adapt(theta, inner, inner_adv, None, obs_stats)),
-        jax.jit(lambda params, opt_state, inner, inner_adv, post, post_adv: learner.outer_step(
-            params, None, opt_state, inner, inner_adv, post, post_adv, obs_stats)),
+        # one inner step: its data gets the step axis K = 1 that `adapt` and `outer_step` take
+        jax.jit(lambda theta, pre, pre_adv: learner.adapt(theta, *with_step_axis((pre, pre_adv)), None, obs_stats)),
+        jax.jit(lambda params, opt_state, pre, pre_adv, post, post_adv: learner.outer_step(
+            params, None, opt_state, *with_step_axis((pre, pre_adv)), post, post_adv, obs_stats)),
     )
+
+
+def with_step_axis(tree):
+    """One inner step's data as the (K = 1, ...) stack of inner steps."""
+    return jax.tree.map(lambda x: x[None], tree)
 
 
 def timed(fn, *args, repeats: int, compile_only: bool = False) -> tuple[float, float, object]:
@@ -166,19 +172,17 @@ def main(argv: list[str] | None = None) -> None:
         tasks, keys = sample(jax.random.PRNGKey(1))  # keys (N, adapt_steps + 1, 2): one per rollout
         theta = train_state.params
         theta_per_task = jax.tree.map(lambda x: jnp.broadcast_to(x, (learner.n_tasks,) + x.shape), theta)
-        with_step_axis = functools.partial(jax.tree.map, lambda x: x[None])  # the inner data of K = 1 steps
         stages = {}
         stages["pre_rollout"] = measure(do_rollout, theta_per_task, tasks, keys[:, 0])
         pre = stages["pre_rollout"][2]
         stages["pre_adv"] = measure(task_adv, pre)
         pre_adv = stages["pre_adv"][2]
-        stages["adapt"] = measure(adapt, theta, with_step_axis(pre), pre_adv[None])
+        stages["adapt"] = measure(adapt, theta, pre, pre_adv)
         phi = stages["adapt"][2]
         stages["post_rollout"] = measure(do_rollout, phi, tasks, keys[:, 1])
         post = stages["post_rollout"][2]
         stages["post_adv"] = measure(task_adv, post)
-        stages["outer"] = measure(outer, theta, train_state.opt_state, with_step_axis(pre), pre_adv[None], post,
-                                  stages["post_adv"][2])
+        stages["outer"] = measure(outer, theta, train_state.opt_state, pre, pre_adv, post, stages["post_adv"][2])
         for name, (compile_s, run_s, _) in stages.items():
             result["pieces"][name] = {"compile_s": compile_s, "run_s": run_s}
             print(f"  {name:<13} {run_s:9.3f} s   (compile {compile_s:6.1f} s)", flush=True)

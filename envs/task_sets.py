@@ -108,7 +108,8 @@ class TaskSet:
     Attributes:
       name: e.g. "ML1:push-v3".
       train_families, test_families: family names in benchmark order.
-      train_tasks, test_tasks: Task batches of N_GOALS tasks per family, family-major.
+      train_tasks, test_tasks: Task batches of the same number of variants per family (N_GOALS = 50
+        for Meta-World's sets), family-major.
       make_env: `(family_names, group_size) -> BatchEnv` stepping these tasks (default `envs.VectorEnv`).
     """
 
@@ -135,11 +136,17 @@ class TaskSet:
         family's variants are drawn without replacement (all 50 are used when tasks_per_family = 50).
         """
         families = self.families(split)
-        if not 1 <= tasks_per_family <= N_GOALS:
-            raise ValueError(f"tasks_per_family must be in [1, {N_GOALS}]; got {tasks_per_family}")
+        pool = self.variants_per_family(split)
+        if not 1 <= tasks_per_family <= pool:
+            raise ValueError(f"tasks_per_family must be in [1, {pool}] (the variants per family of {self.name}'s "
+                             f"{split} split); got {tasks_per_family}")
         keys = jax.random.split(rng, len(families))
-        index = jnp.stack([jax.random.choice(key, N_GOALS, (tasks_per_family,), replace=False) for key in keys])
+        index = jnp.stack([jax.random.choice(key, pool, (tasks_per_family,), replace=False) for key in keys])
         return layout.pick_variants(self.tasks(split), len(families), index)
+
+    def variants_per_family(self, split: str) -> int:
+        """Task variants of each family of `split` (N_GOALS = 50 for Meta-World's sets)."""
+        return jax.tree.leaves(self.tasks(split))[0].shape[0] // len(self.families(split))
 
 
 def _task_batch(vecs: dict[str, np.ndarray], goal_observable: bool) -> Task:

@@ -3,8 +3,8 @@
 Modelled on the seed paper's case study (removing a battery from a device): a battery (a 4 x 2 x 1.5 cm box,
 its long side along x, so the fingers, which close along y, grip its 2 cm width) rests on the table inside
 a receptacle open at the top, four thin walls with their rim 4 cm above the table. The task vector is the
-receptacle's xy and the height to lift the battery to: (x, y, lift height), metres. The battery starts
-at the receptacle's centre; the goal is the point the lift height above it.
+receptacle's xy and the height to lift the battery to: (x, y, z), metres, z above the table. The
+battery starts at the receptacle's centre; the goal is the point (x, y, z), straight above it.
 
 The whole task is this module: its scene (MJCF bodies and explicit contact pairs for `envs.scene`), where
 the task vector puts things (`layout`), what the policy observes (`object_pose`), the reward, and
@@ -21,7 +21,8 @@ Reward (Meta-World's pick-place shape, in [0, 10]): the caging-and-gripping term
 (`rewards.gripper_caging_pick`) Hamacher-multiplied with an in-place term (a long-tail tolerance of the
 battery's distance to the goal), plus 1 + 5 in-place while the battery is held off the table; 10 on
 success. Success: the battery's underside at least `LIFT_MARGIN` above the rim while held (the
-tool-centre point within `HOLD_RADIUS` of the battery's centre).
+tool-centre point within `HOLD_RADIUS` of the battery's centre), i.e. out of the receptacle; it does
+not depend on z, which shapes the reward only (every goal lies above the height that counts).
 """
 
 from __future__ import annotations
@@ -80,10 +81,10 @@ BODIES = f"""
 @envs.register
 class BatteryRemovalV0(SawyerEnv):
     name = "battery-removal-v0"
-    # Task vector: receptacle x, y and the lift height above the table (m).
+    # Task vector: receptacle x, y and the goal's height above the table (m).
     rand_low = (-0.1, 0.6, 0.1)
     rand_high = (0.1, 0.7, 0.2)
-    goal_low = (-0.1, 0.6, 0.1)  # the goal is the point the lift height above the battery's start
+    goal_low = (-0.1, 0.6, 0.1)  # the goal (x, y, z): straight above the battery's start
     goal_high = (0.1, 0.7, 0.2)
 
     def scene_spec(self) -> scene.SceneSpec:

@@ -4,10 +4,10 @@
 (1) plays one deterministic (mean-action) evaluation episode per task with the current params if u is
 one of the requested evaluation steps (a `lax.cond`: other steps skip it, which keeps 500-update
 baselines cheap), (2) rolls out E FRESH stochastic episodes per task with them, (3) fits advantages
-on that data and (4) applies one update; after the last update it evaluates once more if U is requested. Each update therefore sees only
-data of the params it improves (unlike the trainer's `adapt_steps > 1`, which reuses the
-pre-adaptation data). The update rule is a parameter: MAML-PPO's inner SGD step
-or a from-scratch PPO step with Adam, both `mjx_maml.updates.make_update`.
+on that data and (4) applies one update; after the last update it evaluates once more if U is
+requested. Each update therefore sees only data of the params it improves, as in training's
+`adapt_steps > 1`. The update rule is a parameter: the learner's inner step (`Adapter.update`) or a
+from-scratch PPO step with Adam (`mjx_maml.baseline`).
 
 One deterministic episode per task and step suffices: the resets of Meta-World's envs (and of the test
 point mass) are deterministic given the task, so further mean-action episodes would repeat it.

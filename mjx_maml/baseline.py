@@ -3,8 +3,8 @@
 Every variant gets its own randomly initialised policy (the run's network, `policy.make_policy`) and
 is trained alone for U updates, all variants batched in one jitted `lax.scan` over updates
 (`mjx_maml.adaptation.update_curve`). One update = E fresh stochastic episodes with the current
-params, per-variant advantages (the run's), then `ppo_epochs` full-batch steps of the optimiser on
-minus PPO's clipped surrogate (`losses.outer_objective`, the run's clip) of that data
+params, per-variant advantages (the run's), then `PPOConfig.epochs` full-batch steps of the optimiser
+on minus PPO's clipped surrogate (`losses.outer_objective`, `PPOConfig.clip`) of that data
 (`mjx_maml.updates.make_update`). The deterministic evaluation after each update is the same as
 MAML-PPO's.
 

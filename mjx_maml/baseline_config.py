@@ -27,6 +27,8 @@ class PPOConfig:
       steps: update counts to report (the table's "PPO <s> steps" rows); max(steps) updates are run.
       optimizer: "adam" (Adam, as PPO is run from scratch) or "sgd" (MAML's inner SGD step).
       lr: the optimiser's step size.
+      epochs: full-batch optimiser steps on each update's data (PPO's epochs; the paper's 3).
+      clip: PPO's clip range of the surrogate (the paper's 0.1).
       variants: variants per family trained (the first ones of the evaluated set; 0: all of them).
         PPO's 500 sequential updates cost ~100x MAML's adaptation, so on a CPU fewer variants keep
         the baseline affordable (its intervals widen accordingly).
@@ -35,18 +37,24 @@ class PPOConfig:
     steps: tuple[int, ...] = (5, 500)
     optimizer: Optimizer = "adam"
     lr: float = 3e-4
+    epochs: int = 3
+    clip: float = 0.1
     variants: int = 0
 
     def __post_init__(self):
         check_finite_fields(self, "ppo.")
         if not self.steps or any(not isinstance(s, int) or s < 0 for s in self.steps):
-            raise ValueError(f"ppo steps must be a non-empty tuple of integers >= 0; got {self.steps!r}")
+            raise ValueError(f"ppo.steps must be a non-empty tuple of integers >= 0; got {self.steps!r}")
         if self.optimizer not in OPTIMIZERS:
-            raise ValueError(f"unknown ppo optimizer {self.optimizer!r}; allowed: {', '.join(OPTIMIZERS)}")
+            raise ValueError(f"unknown ppo.optimizer {self.optimizer!r}; allowed: {', '.join(OPTIMIZERS)}")
         if not self.lr > 0:
-            raise ValueError(f"ppo lr must be > 0; got {self.lr!r}")
+            raise ValueError(f"ppo.lr must be > 0; got {self.lr!r}")
+        if not isinstance(self.epochs, int) or self.epochs < 1:
+            raise ValueError(f"ppo.epochs must be an integer >= 1; got {self.epochs!r}")
+        if not 0 < self.clip < 1:
+            raise ValueError(f"ppo.clip must be in (0, 1); got {self.clip!r}")
         if not isinstance(self.variants, int) or self.variants < 0:
-            raise ValueError(f"ppo variants must be >= 0 (0: all); got {self.variants!r}")
+            raise ValueError(f"ppo.variants must be >= 0 (0: all); got {self.variants!r}")
 
     @property
     def n_updates(self) -> int:

@@ -19,7 +19,6 @@ import jax
 from brax.envs.base import Env, State
 
 import envs
-from envs.runtime import install_brax_compat  # noqa: F401  (moved to envs.runtime; brax's ppo.train needs it)
 
 
 def _metrics(inner) -> dict[str, jax.Array]:

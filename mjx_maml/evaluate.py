@@ -38,7 +38,7 @@ import tyro
 from mjx_maml import cli, runs
 from mjx_maml.baseline_config import OPTIMIZERS, PPOConfig
 from mjx_maml.outputs import atomic_write_text, prepare_output_dir
-from mjx_maml.protocol_config import PROTOCOLS, MetaWorldSettings, VariantsSettings
+from mjx_maml.protocol_config import PROTOCOL_SUMMARIES, MetaWorldSettings, VariantsSettings
 from mjx_maml.validation import check_finite_fields
 
 if TYPE_CHECKING:
@@ -51,7 +51,7 @@ if TYPE_CHECKING:
 PROG = "mjx_maml.evaluate"
 DESCRIPTION = (
     "Meta-test a trained run (adaptation per family and step), with a PPO-from-scratch baseline.\n\n"
-    + cli.listing("Protocols (--protocol)", PROTOCOLS) + "\n\n"
+    + cli.listing("Protocols (--protocol)", PROTOCOL_SUMMARIES) + "\n\n"
     + cli.listing("PPO optimisers (--ppo.optimizer)", OPTIMIZERS)
 )
 Log = Callable[[str], None]
@@ -80,12 +80,15 @@ class EvalConfig:
       checkpoint: the checkpoint (its iteration) to evaluate; 0: the newest.
       baseline: also run PPO from scratch on the same variants.
       baseline_from: an earlier eval.json of the same run config whose PPO results to reuse instead of
-        training PPO again (PPO from scratch does not depend on the checkpoint): its variants, seed,
-        episodes, horizon, protocol, PPO settings and the run's task set and algorithm settings must
-        equal this evaluation's.
+        training PPO again: its variants, seed, episodes, horizon, protocol, PPO settings and the run's
+        task set and algorithm settings must equal this evaluation's, and so must the checkpoint
+        when the run standardises observations (PPO's policy uses the checkpoint's statistics;
+        otherwise PPO from scratch does not depend on the checkpoint).
       compile_cache: JAX's persistent compilation cache directory, so a re-evaluation of the same
         shapes skips MJX's minutes-long CPU compiles; "default": $MJX_MAML_JAX_CACHE or
-        ~/.cache/mjx_maml/jax (the tests' cache); empty: off.
+        ~/.cache/mjx_maml/jax (the tests' cache); empty: off. A process-level setting: the command
+        line applies it (`envs.runtime.configure`); `evaluate()` called from Python leaves the
+        process's settings to its caller.
       ppo: the baseline's settings.
       metaworld: settings of the "metaworld" protocol.
     """
@@ -93,8 +96,8 @@ class EvalConfig:
     run_dir: Path
     out_dir: Path | None = None
     protocol: ProtocolName = "variants"
-    variants: int = 30
-    adapt_steps: int = 5
+    variants: int = VariantsSettings.variants
+    adapt_steps: int = VariantsSettings.adapt_steps
     report_steps: tuple[int, ...] = ()
     episodes: int = 0
     horizon: int = 0
@@ -108,8 +111,8 @@ class EvalConfig:
 
     def __post_init__(self):
         check_finite_fields(self)
-        if self.protocol not in PROTOCOLS:
-            raise ValueError(f"unknown protocol {self.protocol!r}; allowed: {', '.join(PROTOCOLS)}")
+        if self.protocol not in PROTOCOL_SUMMARIES:
+            raise ValueError(f"unknown protocol {self.protocol!r}; allowed: {', '.join(PROTOCOL_SUMMARIES)}")
         VariantsSettings(self.variants, self.adapt_steps)  # validates N and K
         for name in ("episodes", "horizon", "checkpoint"):
             if getattr(self, name) < 0:
@@ -119,6 +122,8 @@ class EvalConfig:
             raise ValueError(f"report_steps {bad} outside [0, {self.updates}] (the adaptation steps K of the protocol)")
         if self.ppo.variants and self.protocol != "variants":
             raise ValueError(f"ppo.variants must be 0 under {self.protocol!r}; got {self.ppo.variants}")
+        if self.episodes and self.protocol == "metaworld":
+            raise ValueError(f"episodes must be 0 under 'metaworld' (metaworld.adaptation_episodes sets them); got {self.episodes}")
 
     @property
     def protocol_settings(self) -> VariantsSettings | MetaWorldSettings:
@@ -210,7 +215,7 @@ def ppo_curve(run: Run, ppo: PPOConfig, env, eval_env, plan: Plan, rng: jax.Arra
 
     adapter = run.learner.adapter(run.state)
     optimizer = baseline.make_optimizer(ppo)
-    update = baseline.make_ppo_update(adapter.policy, optimizer, run.config.ppo_epochs, run.config.clip)
+    update = baseline.make_ppo_update(adapter.policy, optimizer, ppo.epochs, ppo.clip)
     n = jax.tree.leaves(plan.tasks)[0].shape[0]
 
     def run_all(tasks, rng):
@@ -246,14 +251,19 @@ def reused_baseline(path: Path, result: dict) -> dict:
     """
     try:
         earlier = json.loads(Path(path).read_text())
-        ppo = earlier["ppo"]
-    except (OSError, json.JSONDecodeError, KeyError) as err:
+        ppo, run, config = earlier["ppo"], earlier["run"], earlier["config"]
+    except (OSError, json.JSONDecodeError, KeyError, TypeError) as err:
         raise ValueError(f"--baseline-from {path}: not an eval.json with PPO results ({err!r})") from err
-    diffs = [k for k in BASELINE_KEYS if earlier.get(k) != result[k]]
     algorithm = result["run"]["algorithm"]
-    earlier["run"].setdefault("algorithm", "maml")  # eval.json files from before the algorithm registry
-    diffs += [f"run.{k}" for k in ("task_set", "seed", "algorithm", algorithm) if earlier["run"].get(k) != result["run"][k]]
-    diffs += [f"config.{k}" for k in ("seed", "ppo") if earlier["config"].get(k) != result["config"][k]]
+    run = {"algorithm": "maml", **run}  # eval.json files from before the algorithm registry
+    # eval.json files from before PPOConfig's epochs and clip ran PPO with the run's
+    earlier_ppo = {"epochs": run.get(algorithm, {}).get("ppo_epochs"), "clip": run.get(algorithm, {}).get("clip"), **config["ppo"]}
+    diffs = [k for k in BASELINE_KEYS if earlier.get(k) != result[k]]
+    diffs += [f"run.{k}" for k in ("task_set", "seed", "algorithm", algorithm) if run.get(k) != result["run"][k]]
+    diffs += ["config.seed"] * (config.get("seed") != result["config"]["seed"])
+    diffs += ["config.ppo"] * (earlier_ppo != result["config"]["ppo"])
+    if result["run"][algorithm].get("normalize_obs") and run.get("iteration") != result["run"]["iteration"]:
+        diffs.append("run.iteration (the checkpoint: PPO's policy uses its observation statistics)")
     if diffs:
         raise ValueError(f"--baseline-from {path}: made with other settings ({', '.join(diffs)} differ)")
     return ppo
@@ -279,7 +289,8 @@ def evaluate(config: EvalConfig, log: Log = _quiet) -> dict:
     """Runs the evaluation and writes its outputs as they are finished; returns the eval.json dict.
 
     `log` receives the progress lines (loading, compiling and running each method, its per-family
-    results, the files written).
+    results, the files written). Process-level settings (XLA flags, the compilation cache) are the
+    caller's: `envs.runtime.configure()` first, as `main` does.
 
     Raises:
       ValueError: a missing run dir or config, an output dir that cannot be written (both before any
@@ -290,10 +301,7 @@ def evaluate(config: EvalConfig, log: Log = _quiet) -> dict:
     runs.read_config(config.run_dir)
     out_dir = prepare_output_dir(config.output_dir)
     cli.import_envs()
-    import envs.runtime
     import jax
-
-    envs.runtime.configure(compile_cache=config.compile_cache or None)
     import numpy as np
 
     which = f"checkpoint {config.checkpoint}" if config.checkpoint else "newest checkpoint"
@@ -380,6 +388,10 @@ def main(argv: list[str] | None = None) -> None:
     """The command line: parses `argv` (default sys.argv), evaluates, prints Table II and a summary line."""
     try:
         config = tyro.cli(EvalConfig, args=argv, prog="python -m mjx_maml.evaluate", description=DESCRIPTION)
+        cli.import_envs()
+        import envs.runtime
+
+        envs.runtime.configure(compile_cache=config.compile_cache or None)
         result = evaluate(config, lambda message: cli.status(PROG, message))
     except ValueError as err:
         cli.exit_with_error(PROG, err, 2)

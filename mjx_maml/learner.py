@@ -11,8 +11,11 @@ returning a `MetaLearner`, registered under a name with `register_algorithm` (se
   runs on fresh data (`mjx_maml.adaptation.update_curve`).
 
 An algorithm config is a frozen dataclass (validated in `__post_init__`) with at least
-`episodes_per_task`, `horizon` (the evaluation's defaults) and `envs_per_family(n_devices)` (the
-group size of one device's batch env, `envs.VectorEnv(families, group_size)`).
+`episodes_per_task`, `horizon` (the evaluation's defaults), `meta_batch_size` (tasks per family per
+iteration; on a CPU the trainer's default host-device count divides it) and
+`envs_per_family(n_devices)` (the group size of one device's batch env, `envs.VectorEnv(families,
+group_size)`; raises if the batch does not split over the devices). A learner also has
+`env_steps_per_iteration` (the progress line and metrics.jsonl's `env_steps`).
 
 A state is any pytree with an `iteration` () int32 leaf and an `rng` PRNGKey (the running key the
 training loop splits every iteration).
@@ -105,9 +108,3 @@ def get_algorithm(name: str) -> Algorithm:
 def settings_field(name: str) -> str:
     """The TrainConfig field (config.json key) holding the settings of the registered algorithm `name`."""
     return get_algorithm(name).settings_field or name
-
-
-def algorithms() -> dict[str, Algorithm]:
-    """Every registered algorithm by name."""
-    _register_builtin()
-    return dict(_ALGORITHMS)

@@ -75,4 +75,4 @@ class MetaWorldSettings:
 
 
 # One line each, for --help.
-PROTOCOLS: dict[str, str] = {cls.name: cls.summary for cls in (VariantsSettings, MetaWorldSettings)}
+PROTOCOL_SUMMARIES: dict[str, str] = {cls.name: cls.summary for cls in (VariantsSettings, MetaWorldSettings)}

@@ -29,7 +29,8 @@ class Run:
       config: the algorithm's config (e.g. a MAMLConfig) as trained.
       task_set: the resolved task set (`envs.task_sets.get`), which also builds its batch envs.
       learner: the algorithm's learner over the run's train families (one device).
-      state: the newest checkpoint's state; iteration: its meta-iteration.
+      state: the evaluated checkpoint's state (the newest, or `--checkpoint N`); iteration: its
+        meta-iteration.
     """
 
     dir: Path

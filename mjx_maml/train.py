@@ -20,10 +20,10 @@ Failure modes (messages on stderr as `mjx_maml.train: error: ...`; exit codes in
   `checkpoints/<step>.unreadable`, and the run continues from the one before it (orbax keeps two);
   it prints `resumed from checkpoint N (iteration N of M)`. If none is readable: exit code 2.
 - Every iteration, the metrics (host copies, fetched anyway) and the new train state (a jitted
-  finiteness check of its floating-point leaves: params and optimiser state) must be finite. The
-  first NaN or infinity stops the run before that iteration's metrics line or checkpoint is
-  written, with `iteration N: <quantity> is nan; ...` naming the newest checkpoint (the last good
-  one): exit code 1. metrics.jsonl therefore stays strict JSON (written with allow_nan=False).
+  finiteness check of its floating-point leaves: params, step sizes, optimiser state and observation
+  statistics) must be finite. The first NaN or infinity stops the run before that iteration's
+  metrics line or checkpoint is written, with `iteration N: <quantity> is nan; ...` naming the
+  newest checkpoint (the last good one): exit code 1. metrics.jsonl therefore stays strict JSON (written with allow_nan=False).
 - A run ends with a `done: ...` line on stdout: iterations, the last iteration's post- and
   pre-adaptation success and return, and where the outputs are.
 
@@ -33,6 +33,7 @@ parsed, so `--help` answers at once.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import os
@@ -93,7 +94,7 @@ class TrainConfig:
       coordinator_address: host:port of process 0 for multi-host training (`jax.distributed`);
         empty for a single process.
       num_processes: number of processes in a multi-host run.
-      process_id: this process's index in a multi-host run (process 0 writes metrics and TensorBoard).
+      process_id: this process's index in a multi-host run (process 0 writes config.json, metrics.jsonl and TensorBoard).
       maml: MAML-PPO's hyper-parameters.
     """
 
@@ -321,11 +322,6 @@ def train(config: TrainConfig) -> Path:
         jax.distributed.initialize(config.coordinator_address, config.num_processes, config.process_id)
     mesh = device_mesh(config.devices or None)
     n_devices = mesh.devices.size
-    if settings.meta_batch_size % n_devices:
-        raise ValueError(
-            f"meta_batch_size {settings.meta_batch_size} does not divide over {n_devices} devices; "
-            f"use a multiple of {n_devices} or set --devices"
-        )
     task_set = envs.task_sets.get(config.task_set, config.seed)
     families = tuple(task_set.train_families)
     env = task_set.make_env(families, settings.envs_per_family(n_devices))
@@ -339,10 +335,11 @@ def train(config: TrainConfig) -> Path:
         for err in unreadable:
             moved = f"; moved it to {checkpointer.set_aside(err.step)}" if is_writer else ""
             cli.status(PROG, f"warning: {err}{moved}")
-        truncate_metrics(metrics_path, int(train_state.iteration))
+        if is_writer:
+            truncate_metrics(metrics_path, int(train_state.iteration))
         cli.status(PROG, f"resumed from checkpoint {int(train_state.iteration)} "
                          f"(iteration {int(train_state.iteration)} of {config.iterations})")
-    else:
+    elif is_writer:
         atomic_write_text(config_path, json.dumps(config_json(config), indent=2))
     start = int(train_state.iteration)
 
@@ -350,7 +347,7 @@ def train(config: TrainConfig) -> Path:
     meta_iteration = learner.meta_iteration.lower(train_state, train_state.rng).compile()
     all_finite = jax.jit(finite_flags)
     compile_s = time.perf_counter() - t0
-    writer = SummaryWriter(str(out / "tb"), purge_step=start)
+    writer = SummaryWriter(str(out / "tb"), purge_step=start) if is_writer else None
     bar = tqdm(total=config.iterations, initial=start, desc=f"{config.algorithm} {config.task_set}", dynamic_ncols=True)
     bar.write(
         f"compiled the meta-iteration in {compile_s:.1f} s; {learner.env_steps_per_iteration} env steps "
@@ -358,7 +355,7 @@ def train(config: TrainConfig) -> Path:
     )
     record: dict[str, Any] = {}
     try:
-        with metrics_path.open("a") as metrics_file:
+        with metrics_path.open("a") if is_writer else contextlib.nullcontext() as metrics_file:
             for _ in range(start, config.iterations):
                 t0 = time.perf_counter()
                 rng, key = jax.random.split(train_state.rng)
@@ -398,7 +395,8 @@ def train(config: TrainConfig) -> Path:
                 bar.update()
     finally:
         bar.close()
-        writer.close()
+        if writer is not None:
+            writer.close()
         checkpointer.close()
     if is_writer:
         print(summary_line(config, start, record), flush=True)
@@ -447,12 +445,22 @@ def preset_config(name: str) -> TrainConfig:
     return dataclasses.replace(base, maml=dataclasses.replace(base.maml, **PRESETS[name][1]))
 
 
+def parse_args(argv: list[str]) -> TrainConfig:
+    """The TrainConfig of a command line: `--preset NAME` (anywhere) picks the algorithm settings,
+    every other option overrides single fields of it.
+
+    Raises:
+      ValueError: an unknown preset or an invalid value; SystemExit: for --help and unknown options.
+    """
+    preset, argv = split_preset(argv)
+    return tyro.cli(TrainConfig, args=argv, default=preset_config(preset), prog="python -m mjx_maml.train",
+                    description=DESCRIPTION, config=(tyro.conf.OmitArgPrefixes,))
+
+
 def main(argv: list[str] | None = None) -> None:
     """The command line: parses `argv` (default sys.argv), checks the run dir, then trains."""
     try:
-        preset, argv = split_preset(sys.argv[1:] if argv is None else argv)
-        config = tyro.cli(TrainConfig, args=argv, default=preset_config(preset), prog="python -m mjx_maml.train",
-                          description=DESCRIPTION, config=(tyro.conf.OmitArgPrefixes,))
+        config = parse_args(sys.argv[1:] if argv is None else argv)
         if check_run_dir(config) is None:  # fails fast; nothing to import for a resume with nothing to do
             _, settings = load_algorithm(config)
             import envs.runtime

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 
 
 def main() -> None:
@@ -25,8 +24,9 @@ def main() -> None:
     parser.add_argument("--settings", choices=("paper", "default"), default="paper",
                         help="MAML-PPO's settings: the paper's (Adam outer step) or the default (TRPO outer step)")
     args = parser.parse_args()
-    os.environ["XLA_FLAGS"] = f"--xla_force_host_platform_device_count={args.cpu_devices}"
+    import envs.runtime
 
+    envs.runtime.configure(cpu_devices=args.cpu_devices)  # before JAX starts
     import jax
     import numpy as np
 

@@ -11,7 +11,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import envs
-from envs import registry, sawyer, task_sets
+from envs import layout, registry, sawyer, task_sets
 from tests.conftest import BATCH, stepping_params
 
 STEPS = 6
@@ -144,6 +144,20 @@ def test_task_set_sample_is_jittable_and_family_major():
     assert not np.asarray(tasks.goal_observable).any()
 
 
+def test_task_set_with_fewer_variants_samples_within_each_family():
+    """A registered TaskSet need not have Meta-World's 50 variants per family."""
+    vecs = np.random.default_rng(0).uniform(-0.1, 0.1, (6, 6)).astype(np.float32)
+    pool = layout.concat_families([envs.make_tasks(name, vecs[i * 3:(i + 1) * 3], False)
+                                   for i, name in enumerate(("reach-v3", "push-v3"))])
+    task_set = task_sets.TaskSet("test:three", ("reach-v3", "push-v3"), ("reach-v3", "push-v3"), pool, pool)
+    assert task_set.variants_per_family("train") == 3
+    picked = np.asarray(task_set.sample(jax.random.PRNGKey(1), "train", 3).rand_vec)
+    for f in range(2):  # each family's 3 variants, each once
+        assert sorted(map(tuple, picked[f * 3:(f + 1) * 3])) == sorted(map(tuple, vecs[f * 3:(f + 1) * 3]))
+    with pytest.raises(ValueError, match=r"tasks_per_family must be in \[1, 3\]"):
+        task_set.sample(jax.random.PRNGKey(1), "train", 4)
+
+
 @pytest.mark.parametrize(
     "call, message",
     [
@@ -155,7 +169,7 @@ def test_task_set_sample_is_jittable_and_family_major():
         (lambda: envs.make_tasks("push-v3", np.zeros((2, 3)), True), r"shape \(n, 6\); got \(2, 3\)"),
         (lambda: task_sets.get("ML99"), "unknown task set 'ML99'; allowed: 'ML1:<task>'"),
         (lambda: task_sets.get("ML1:nope"), "unknown task 'nope'"),
-        (lambda: task_sets.ml1("push-v3").sample(jax.random.PRNGKey(0), "train", 51), r"tasks_per_family must be in \[1, 50\]; got 51"),
+        (lambda: task_sets.ml1("push-v3").sample(jax.random.PRNGKey(0), "train", 51), r"tasks_per_family must be in \[1, 50\] .*; got 51"),
         (lambda: task_sets.ml1("push-v3").sample(jax.random.PRNGKey(0), "val", 2), "split must be 'train' or 'test'; got 'val'"),
     ],
 )

@@ -95,6 +95,19 @@ def test_baseline_reused_from_an_earlier_evaluation(run_dir, evaluated, tmp_path
     other = [*EVAL_ARGS[:-3], "--ppo.steps", "1", "2", "--baseline-from", str(earlier_dir / "eval.json")]
     err = run_main(["--run-dir", str(run_dir), "--out-dir", str(tmp_path / "bad"), *other], capsys)
     assert "made with other settings (config.ppo differ)" in err
+    # PPO's policy is standardised by the checkpoint's observation statistics: another checkpoint differs
+    err = run_main(["--run-dir", str(run_dir), "--out-dir", str(tmp_path / "ckpt"), *EVAL_ARGS, "--checkpoint", "1",
+                    "--baseline-from", str(earlier_dir / "eval.json")], capsys)
+    assert "run.iteration" in err
+    # an eval.json from before PPOConfig.epochs / clip: its PPO ran with the run's 1 epoch, not PPO's 3
+    old = json.loads((earlier_dir / "eval.json").read_text())
+    del old["config"]["ppo"]["epochs"], old["config"]["ppo"]["clip"]
+    (tmp_path / "old.json").write_text(json.dumps(old))
+    err = run_main(["--run-dir", str(run_dir), "--out-dir", str(tmp_path / "old"), *EVAL_ARGS, "--baseline-from",
+                    str(tmp_path / "old.json")], capsys)
+    assert "made with other settings (config.ppo differ)" in err
+    evaluate.main(["--run-dir", str(run_dir), "--out-dir", str(tmp_path / "old-ok"), *EVAL_ARGS, "--ppo.epochs", "1",
+                   "--baseline-from", str(tmp_path / "old.json")])
 
 
 def test_ppo_baseline_on_fewer_variants(run_dir, tmp_path):
@@ -245,9 +258,12 @@ def run_main(argv, capsys) -> str:
         (["--variants", "0"], "variants (N) must be a positive integer; got 0"),
         (["--report-steps", "7"], r"report_steps [7] outside [0, 5]"),
         (["--protocol", "metaworld", "--metaworld.num-evals", "0"], "metaworld.num_evals must be a positive integer; got 0"),
-        (["--ppo.lr", "0"], "ppo lr must be > 0; got 0.0"),
-        (["--ppo.variants", "-1"], "ppo variants must be >= 0 (0: all); got -1"),
+        (["--ppo.lr", "0"], "ppo.lr must be > 0; got 0.0"),
+        (["--ppo.variants", "-1"], "ppo.variants must be >= 0 (0: all); got -1"),
+        (["--ppo.epochs", "0"], "ppo.epochs must be an integer >= 1; got 0"),
+        (["--ppo.clip", "1.5"], "ppo.clip must be in (0, 1); got 1.5"),
         (["--protocol", "metaworld", "--ppo.variants", "2"], "ppo.variants must be 0 under 'metaworld'; got 2"),
+        (["--protocol", "metaworld", "--episodes", "4"], "episodes must be 0 under 'metaworld'"),
     ],
 )
 def test_bad_config_values_are_named(args, message, tmp_path, capsys):

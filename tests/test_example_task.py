@@ -49,7 +49,7 @@ def test_reset_places_battery_receptacle_and_goal_from_the_task_vector(get_famil
     np.testing.assert_allclose(obs[:, 4:6], rand_vec[:, :2], atol=1e-6)  # battery at the receptacle's centre
     np.testing.assert_allclose(obs[:, 6], battery_removal.BATTERY_HALF[2], atol=1e-3)  # resting on the table
     np.testing.assert_allclose(obs[:, 7:11], np.tile([0.0, 0.0, 0.0, 1.0], (BATCH, 1)), atol=1e-6)  # flat
-    np.testing.assert_allclose(obs[:, 36:39], rand_vec, atol=1e-6)  # the goal: lift height above it
+    np.testing.assert_allclose(obs[:, 36:39], rand_vec, atol=1e-6)  # the goal (x, y, z) above it
     receptacle = envs.make(NAME).mj_model.body("receptacle").id
     body_pos = np.asarray(state.data[0].info["body_pos"])[:, receptacle]
     np.testing.assert_allclose(body_pos, np.c_[rand_vec[:, :2], np.zeros(BATCH)], atol=1e-6)

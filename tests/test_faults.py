@@ -3,8 +3,9 @@ checkpoints, resumes that differ or have nothing to do, and what the commands pr
 
 All on the point-mass task set (`tests.pointmass`, a few seconds per run); the NaNs come from the
 poisoned MAML-PPO algorithms of `tests.nan_algorithms`, the hanging checkpoint save from
-`tests.slow_checkpoint`. Module-level imports are limited to what the code before issue 15 had, so
-that these tests also run (and fail) against it.
+`tests.slow_checkpoint`. (Written to run, and fail, against the code before issue 15 as well; the
+later modules it imports at module level, `mjx_maml.agents.maml_config`, `mjx_maml.baseline` and
+`tests.slow_checkpoint`, are newer than that code.)
 """
 
 from __future__ import annotations
@@ -44,7 +45,8 @@ OUTPUTS = {"eval.json", "table.md", "adaptation.png", "learning_curves.png"}
 
 @pytest.fixture(autouse=True)
 def keep_xla_flags(monkeypatch):
-    # train.main sets the host device count in XLA_FLAGS; keep it from leaking into later subprocesses
+    # train.main's envs.runtime.configure sets the host device count in XLA_FLAGS (before JAX's
+    # backends start); keep it from leaking into later subprocesses
     monkeypatch.setenv("XLA_FLAGS", os.environ.get("XLA_FLAGS", ""))
 
 
@@ -406,14 +408,10 @@ def test_commands_import_nothing_heavy_before_parsing():
     ("mjx_maml.train", ["ML1:<task>", "MT1:<task>", "ML10", "MT10", "PAPER", *envs.TASK_NAMES]),
     ("mjx_maml.evaluate", ["variants", "metaworld", "Meta-World's metalearning_evaluation", "adam", "sgd"]),
 ])
-def test_help_is_fast_and_lists_the_choices(module, listed):
-    times = []
-    for _ in range(2):
-        t0 = time.perf_counter()
-        run = run_cli(module, "--help", timeout=60)
-        times.append(time.perf_counter() - t0)
-        assert run.returncode == 0, run.stderr[-2000:]
-    assert min(times) < 5.0, times
+def test_help_lists_the_choices(module, listed):
+    """(How long --help takes is measured by benchmarks/cli_help.py.)"""
+    run = run_cli(module, "--help", timeout=60)
+    assert run.returncode == 0, run.stderr[-2000:]
     text = " ".join(run.stdout.split())
     missing = [name for name in listed if name not in text]
     assert not missing, missing

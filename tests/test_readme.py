@@ -13,9 +13,11 @@ from pathlib import Path
 
 import pytest
 
+import envs.runtime
+
 REPO = Path(__file__).resolve().parents[1]
 README = (REPO / "README.md").read_text()
-CACHE = os.environ.get("MJX_MAML_JAX_CACHE", str(Path.home() / ".cache" / "mjx_maml" / "jax"))
+CACHE = envs.runtime.default_compile_cache_dir()
 
 
 def blocks(language: str) -> list[str]:

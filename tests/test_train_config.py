@@ -148,5 +148,26 @@ def test_presets_pick_the_algorithm_settings_and_later_options_override_them():
     assert default == TrainConfig().maml and default.outer_step == "trpo" and default.inner_lr == 0.1
     with pytest.raises(ValueError, match="unknown preset 'fast'; allowed: default"):
         split_preset(["--preset", "fast"])
+    # through the command line's parser: options beside the preset override single settings of it
+    from mjx_maml.train import parse_args
+
+    for argv in (["--preset", "paper", "--inner-lr", "0.05"], ["--inner-lr", "0.05", "--preset=paper"]):
+        config = parse_args(argv).maml
+        assert (config.inner_lr, config.ppo_epochs, config.outer_step) == (0.05, 3, "ppo")
+    assert parse_args(["--ppo-epochs", "2"]).maml == dataclasses.replace(TrainConfig().maml, ppo_epochs=2)
     with pytest.raises(ValueError, match="--preset needs a name"):
         split_preset(["--preset"])
+
+
+def test_the_ablations_all_arm_is_the_default_config():
+    """benchmarks/maml_ablation.py's "all" arm (every change on top of --preset paper, at the default
+    run size) trains exactly what `python -m mjx_maml.train` trains."""
+    import importlib.util
+
+    from mjx_maml.train import parse_args
+
+    spec = importlib.util.spec_from_file_location("maml_ablation", Path(__file__).parents[1] / "benchmarks" / "maml_ablation.py")
+    ablation = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(ablation)
+    assert parse_args(["--preset", "paper", *ablation.SIZE, *ablation.ARMS["all"]]).maml == TrainConfig().maml
+    assert parse_args(["--preset", "paper", *ablation.SIZE]).maml != TrainConfig().maml

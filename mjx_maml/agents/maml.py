@@ -30,7 +30,7 @@ device count computes the same meta-iteration. The mesh may span several hosts (
 
 from __future__ import annotations
 
-from typing import Any, Protocol
+from typing import Any
 
 import jax
 import jax.numpy as jnp
@@ -40,6 +40,7 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from envs import layout
 from envs.core import BatchEnv
+from envs.task_sets import TaskSetLike
 from mjx_maml import advantages, losses
 from mjx_maml.agents.maml_config import MAMLConfig
 from mjx_maml.learner import Adapter, Algorithm, register_algorithm
@@ -51,14 +52,6 @@ from mjx_maml.trpo import trpo_step
 from mjx_maml.updates import Update, make_kl_update, make_update, per_parameter_sgd
 
 
-class TaskSet(Protocol):
-    """What the trainer needs from a task set (`envs.task_sets.TaskSet`)."""
-
-    train_families: tuple[str, ...]
-
-    def sample(self, rng: jax.Array, split: str, tasks_per_family: int) -> Any: ...
-
-
 @struct.dataclass
 class TrainState:
     """Everything a checkpoint holds.
@@ -67,7 +60,8 @@ class TrainState:
       params: theta, the policy's flax variables.
       inner_lrs: per-parameter inner step sizes like `params` (meta-learned with `learn_inner_lr`,
         else constant at `inner_lr`).
-      opt_state: the outer Adam state (of (params, inner_lrs) with `learn_inner_lr`, else of params).
+      opt_state: the outer Adam state (of (params, inner_lrs) with `learn_inner_lr`, else of params;
+        unused, though kept, under the TRPO outer step).
       obs_stats: the observation statistics the next iteration uses (`normalize_obs`).
       rng: the running PRNGKey; iteration: () int32 meta-iterations done.
     """
@@ -78,11 +72,6 @@ class TrainState:
     obs_stats: ObsStats
     rng: jax.Array
     iteration: jax.Array
-
-
-def _stack(tree: Any) -> Any:
-    """A leading axis of 1 on every leaf (one inner step's data as a K = 1 stack)."""
-    return jax.tree.map(lambda x: x[None], tree)
 
 
 class MAMLLearner:
@@ -100,15 +89,11 @@ class MAMLLearner:
         config, or the horizon exceeds the env's episode length.
     """
 
-    def __init__(self, config: MAMLConfig, env: BatchEnv, task_set: TaskSet, mesh: Mesh | None = None):
+    def __init__(self, config: MAMLConfig, env: BatchEnv, task_set: TaskSetLike, mesh: Mesh | None = None):
         self.config, self.env, self.task_set = config, env, task_set
         self.mesh = device_mesh(1) if mesh is None else mesh
         self.n_devices = self.mesh.devices.size
-        if config.meta_batch_size % self.n_devices:
-            raise ValueError(
-                f"meta_batch_size {config.meta_batch_size} does not divide over {self.n_devices} devices; "
-                f"use a multiple of {self.n_devices}"
-            )
+        config.envs_per_family(self.n_devices)  # raises if the meta-batch does not divide over the mesh
         self.n_families = len(task_set.train_families)
         self.local_tasks_per_family = config.meta_batch_size // self.n_devices
         self.n_tasks = self.n_families * self.local_tasks_per_family  # per device
@@ -172,7 +157,7 @@ class MAMLLearner:
     def sample(self, rng: jax.Array) -> tuple[Any, jax.Array]:
         """(tasks, rollout keys) of one meta-iteration for the whole mesh, in device blocks.
 
-        Tasks (F * K,) are drawn family-major and, for each of the `adapt_steps + 1` rollouts, one
+        Tasks (F * meta_batch_size,) are drawn family-major and, for each of the `adapt_steps + 1` rollouts, one
         noise key per task: keys (F * K, adapt_steps + 1, 2). Both are laid out as D device blocks,
         each family-major.
         """
@@ -188,12 +173,15 @@ class MAMLLearner:
         env_tasks = layout.repeat_episodes(tasks, self.config.episodes_per_task)
         return rollout(self.env, policy.apply, params_per_task, env_tasks, task_rngs, self.config.horizon)
 
+    def task_advantages(self, obs: jax.Array, reward: jax.Array) -> jax.Array:
+        """(E, T) normalised advantages of one task's episodes (obs (E, T, O), reward (E, T)) under
+        the config's baseline, gamma and lambda."""
+        c = self.config
+        return advantages.task_advantages(obs, reward, c.gamma, c.gae_lambda, c.baseline, c.baseline_ridge, c.baseline_holdout)
+
     def advantages(self, traj: Trajectory) -> jax.Array:
         """(N, E, T) normalised advantages of every task's own samples."""
-        c = self.config
-        return jax.vmap(advantages.task_advantages, in_axes=(0, 0, None, None, None, None, None))(
-            traj.obs, traj.reward, c.gamma, c.gae_lambda, c.baseline, c.baseline_ridge, c.baseline_holdout
-        )
+        return jax.vmap(self.task_advantages)(traj.obs, traj.reward)
 
     def adapt(self, theta: Any, inner: Trajectory, inner_adv: jax.Array, inner_lrs: Any = None,
               obs_stats: ObsStats | None = None) -> Any:
@@ -228,16 +216,22 @@ class MAMLLearner:
             return jax.vmap(losses.surrogate)(logp, post.logp, post_adv).mean()
         return jax.vmap(losses.outer_objective, in_axes=(0, 0, 0, None))(logp, post.logp, post_adv, clip).mean()
 
-    def meta_loss(self, theta: Any, inner: Trajectory, inner_adv: jax.Array, post: Trajectory, post_adv: jax.Array,
-                  inner_lrs: Any = None, obs_stats: ObsStats | None = None) -> jax.Array:
-        """Minus the mean over tasks of the outer PPO surrogate of phi_i(theta) on post_i (inner data
-        (K, N, ...) as in `adapt`)."""
+    def meta_loss_and_phi(self, theta: Any, inner: Trajectory, inner_adv: jax.Array, post: Trajectory,
+                          post_adv: jax.Array, inner_lrs: Any = None, obs_stats: ObsStats | None = None) -> tuple[jax.Array, Any]:
+        """(the outer step's loss, phi): minus the mean over tasks of the outer surrogate of
+        phi_i(theta) on post_i (inner data (K, N, ...) as in `adapt`): PPO's clipped surrogate under
+        the "ppo" outer step, the plain likelihood-ratio surrogate under "trpo"."""
         phi = self.adapt(theta, inner, inner_adv, inner_lrs, obs_stats)
-        return -self.post_objective(phi, post, post_adv, self.acting_policy(obs_stats), self.config.clip)
+        clip = None if self.config.outer_step == "trpo" else self.config.clip
+        return -self.post_objective(phi, post, post_adv, self.acting_policy(obs_stats), clip), phi
+
+    def meta_loss(self, *args, **kwargs) -> jax.Array:
+        """The outer step's loss alone (`meta_loss_and_phi`'s arguments)."""
+        return self.meta_loss_and_phi(*args, **kwargs)[0]
 
     def outer_step(self, params, inner_lrs, opt_state, inner, inner_adv, post, post_adv, obs_stats=None,
                    axis_name: str | None = None):
-        """The meta-update of theta (and the step sizes with `learn_inner_lr`).
+        """The meta-update of theta (and the step sizes with `learn_inner_lr`) on `meta_loss`.
 
         Returns:
           (params, inner_lrs, opt_state, info) with info's scalars `outer_loss` (before the step),
@@ -248,19 +242,19 @@ class MAMLLearner:
         mean = (lambda x: jax.lax.pmean(x, axis_name)) if axis_name is not None else (lambda x: x)
         policy = self.acting_policy(obs_stats)
 
-        def adapted(meta):
+        def loss_and_phi(meta):
             theta, lrs = self._split_meta(meta, inner_lrs)
-            return self.adapt(theta, inner, inner_adv, lrs, obs_stats)
+            return self.meta_loss_and_phi(theta, inner, inner_adv, post, post_adv, lrs, obs_stats)
 
         def task_kl(phi_old, phi):
             return jax.vmap(policy.kl)(phi_old, phi, post.obs).mean()
 
         meta = self._meta_params(params, inner_lrs)
         if c.outer_step == "trpo":
-            phi_old = jax.lax.stop_gradient(adapted(meta))
+            phi_old = jax.lax.stop_gradient(loss_and_phi(meta)[1])
             meta, info = trpo_step(
-                lambda m: -self.post_objective(adapted(m), post, post_adv, policy, None),
-                lambda m: task_kl(phi_old, adapted(m)),
+                lambda m: loss_and_phi(m)[0],
+                lambda m: task_kl(phi_old, loss_and_phi(m)[1]),
                 meta, c.outer_max_kl, c.cg_iters, c.cg_damping, c.line_search_steps, c.line_search_ratio, axis_name,
             )
             params, inner_lrs = self._split_meta(meta, inner_lrs)
@@ -268,11 +262,7 @@ class MAMLLearner:
                 "outer_loss": info.loss_before, "grad_norm": info.grad_norm, "outer_steps": info.accepted.astype(jnp.float32),
             }
 
-        def loss_and_phi(m):
-            phi = adapted(m)
-            return -self.post_objective(phi, post, post_adv, policy, c.clip), phi
-
-        phi_start = jax.lax.stop_gradient(adapted(meta)) if c.outer_kl_stop > 0 else None
+        phi_start = jax.lax.stop_gradient(loss_and_phi(meta)[1]) if c.outer_kl_stop > 0 else None
 
         def epoch(carry, _):
             meta, opt_state, stopped, taken = carry
@@ -397,15 +387,9 @@ class MAMLLearner:
     def adapter(self, state: TrainState) -> Adapter:
         """Adaptation to a new task: one fresh-data inner update per step, with the run's step sizes
         and observation statistics (the policy is standardised by them for a from-scratch baseline too)."""
-        c = self.config
         policy = self.acting_policy(state.obs_stats)
         update, init_opt = self.inner_update(policy, state.inner_lrs)
-
-        def advantage_fn(obs, reward):
-            return advantages.task_advantages(obs, reward, c.gamma, c.gae_lambda, c.baseline, c.baseline_ridge,
-                                              c.baseline_holdout)
-
-        return Adapter(policy, state.params, init_opt, update, advantage_fn)
+        return Adapter(policy, state.params, init_opt, update, self.task_advantages)
 
 
-register_algorithm("maml", Algorithm(MAMLConfig, MAMLLearner, "MAML-PPO: second-order meta-gradient through PPO inner steps"))
+register_algorithm("maml", Algorithm(MAMLConfig, MAMLLearner, "MAML-PPO: PPO-surrogate inner steps, a TRPO or PPO outer step through them (second order unless first_order)"))

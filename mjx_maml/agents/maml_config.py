@@ -7,18 +7,18 @@ A plain-Python module (no JAX import), so command lines can parse and validate s
 from __future__ import annotations
 
 import dataclasses
-from typing import Literal
+from typing import Literal, get_args
 
 from mjx_maml.validation import check_finite_fields
 
 Estimator = Literal["lvc", "naive", "dice"]
-ESTIMATORS: tuple[str, ...] = ("lvc", "naive", "dice")
 Baseline = Literal["linear", "linear_std", "time", "value"]
-BASELINES: tuple[str, ...] = ("linear", "linear_std", "time", "value")
 InnerStep = Literal["sgd", "kl"]
-INNER_STEPS: tuple[str, ...] = ("sgd", "kl")
 OuterStep = Literal["ppo", "trpo"]
-OUTER_STEPS: tuple[str, ...] = ("ppo", "trpo")
+ESTIMATORS: tuple[str, ...] = get_args(Estimator)
+BASELINES: tuple[str, ...] = get_args(Baseline)
+INNER_STEPS: tuple[str, ...] = get_args(InnerStep)
+OUTER_STEPS: tuple[str, ...] = get_args(OuterStep)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -145,7 +145,16 @@ class MAMLConfig:
             raise ValueError("inner_step 'kl' sets the step size itself; it cannot be combined with learn_inner_lr")
 
     def envs_per_family(self, n_devices: int) -> int:
-        """Envs of each family in one device's batch env: its tasks per family times their episodes."""
+        """Envs of each family in one device's batch env: its tasks per family times their episodes.
+
+        Raises:
+          ValueError: if the meta-batch does not split evenly over `n_devices`.
+        """
+        if self.meta_batch_size % n_devices:
+            raise ValueError(
+                f"meta_batch_size {self.meta_batch_size} does not divide over {n_devices} devices; "
+                f"use a multiple of {n_devices} or fewer devices (--devices)"
+            )
         return self.meta_batch_size // n_devices * self.episodes_per_task
 
     @property
@@ -154,9 +163,8 @@ class MAMLConfig:
         return self.adapt_steps + 1
 
 
-# The seed paper's Table I: PPO epochs 3, clip 0.1, inner lr 0.01, outer lr 0.01 (Adam, one step on
-# the post-adaptation data), one adaptation step in training (5 at test: `evaluate --adapt-steps 5`),
-# a 2 x 100 network; garage's linear baseline, no observation normalisation, flax's initialisers.
+# The seed paper's Table I (Adam's one outer step is on the post-adaptation data; 5 adaptation steps at
+# test: `evaluate --adapt-steps 5`); garage's linear baseline, raw observations, flax's initialisers.
 PAPER_SETTINGS = dict(
     hidden_sizes=(100, 100), init_log_std=0.0, output_init_scale=1.0, normalize_obs=False, adapt_steps=1,
     ppo_epochs=3, inner_lr=0.01, inner_step="sgd", learn_inner_lr=False, estimator="lvc", first_order=False,
@@ -166,5 +174,7 @@ PAPER_SETTINGS = dict(
 # Named algorithm settings for `train --preset NAME`: (one-line description, MAMLConfig fields).
 PRESETS: dict[str, tuple[str, dict]] = {
     "default": ("the best measured configuration (benchmarks/RESULTS.md §11)", {}),
-    "paper": ("the seed paper's Table I (PPO epochs 3, clip 0.1, inner lr 0.01, outer Adam lr 0.01, 2 x 100)", PAPER_SETTINGS),
+    "paper": ("the seed paper's Table I (PPO epochs {ppo_epochs}, clip {clip}, inner lr {inner_lr}, outer Adam lr "
+              "{outer_lr}, {hidden}, {adapt_steps} adaptation step in training)".format(
+                  hidden=f"{len(PAPER_SETTINGS['hidden_sizes'])} x {PAPER_SETTINGS['hidden_sizes'][0]}", **PAPER_SETTINGS), PAPER_SETTINGS),
 }
