@@ -81,7 +81,7 @@ def setup(size: str, families_spec: str):
         config = train.maml
         task_set = task_sets.get(train.task_set, train.seed)
         families = task_set.train_families
-    env = envs.VectorEnv(families, config.meta_batch_size * config.episodes_per_task)
+    env = task_set.make_env(families, config.envs_per_family(1))  # the pieces and the total run on one device
     desc = (
         f"{size}: {len(families)} families x {config.meta_batch_size} tasks x {config.episodes_per_task} episodes "
         f"x {config.horizon} steps ({', '.join(families)})"

@@ -32,6 +32,10 @@ VALUE_FIT_LR = 1e-2
 # Columns are divided by max(std, STD_FLOOR): a column that barely varies in the fitted samples
 # (a resting object's coordinates vary by float noise) is not blown up into a huge input elsewhere.
 STD_FLOOR = 1e-3
+# garage's LinearFeatureBaseline: observations clipped to +-FEATURE_CLIP, time as t / TIME_SCALE.
+FEATURE_CLIP = 10.0
+TIME_SCALE = 100.0
+ADVANTAGE_EPS = 1e-8  # added to the advantages' std before dividing (ProMP's normalisation)
 
 
 def discounted_cumsum(x: jax.Array, discount: float) -> jax.Array:
@@ -46,17 +50,17 @@ def discounted_cumsum(x: jax.Array, discount: float) -> jax.Array:
 
 
 def time_features(obs: jax.Array) -> jax.Array:
-    """(E, T, 3) time features of (E, T, ...) samples: t/100, (t/100)^2, (t/100)^3 (t the step index)."""
-    t = jnp.broadcast_to(jnp.arange(obs.shape[1], dtype=obs.dtype)[None, :, None] / 100.0, obs.shape[:2] + (1,))
+    """(E, T, 3) time features of (E, T, ...) samples: s, s^2, s^3 with s = t / TIME_SCALE (t the step index)."""
+    t = jnp.broadcast_to(jnp.arange(obs.shape[1], dtype=obs.dtype)[None, :, None] / TIME_SCALE, obs.shape[:2] + (1,))
     return jnp.concatenate([t, t**2, t**3], axis=-1)
 
 
 def linear_features(obs: jax.Array) -> jax.Array:
     """garage's LinearFeatureBaseline features of (E, T, O) observations -> (E, T, 2 O + 4).
 
-    [clip(obs, -10, 10), its square, t/100, (t/100)^2, (t/100)^3, 1] with t the step index.
+    [clip(obs, -FEATURE_CLIP, FEATURE_CLIP), its square, the `time_features`, 1].
     """
-    o = jnp.clip(obs, -10.0, 10.0)
+    o = jnp.clip(obs, -FEATURE_CLIP, FEATURE_CLIP)
     return jnp.concatenate([o, o**2, time_features(obs), jnp.ones(obs.shape[:2] + (1,), obs.dtype)], axis=-1)
 
 
@@ -184,9 +188,10 @@ def fit_baseline(obs: jax.Array, returns: jax.Array, baseline: Baseline, ridge: 
     shape = returns.shape
     flat_weight = None if weight is None else weight.reshape(-1)
     if baseline == "time":
-        features = time_features(obs).reshape(-1, 3)
+        features = time_features(obs)
     else:
-        features = linear_features(obs).reshape(-1, 2 * obs.shape[-1] + 4)
+        features = linear_features(obs)
+    features = features.reshape(-1, features.shape[-1])
     y = returns.reshape(-1)
     if baseline == "linear":
         values = features @ fit_linear_baseline(features, y, weight=flat_weight)
@@ -251,4 +256,4 @@ def task_advantages(
     returns = discounted_cumsum(reward, gamma)
     values = baseline_values(obs, returns, baseline, ridge, holdout)
     adv = gae(reward, values, gamma, lam)
-    return (adv - adv.mean()) / (adv.std() + 1e-8)
+    return (adv - adv.mean()) / (adv.std() + ADVANTAGE_EPS)
