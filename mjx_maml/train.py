@@ -23,7 +23,8 @@ Failure modes (messages on stderr as `mjx_maml.train: error: ...`; exit codes in
   finiteness check of its floating-point leaves: params, step sizes, optimiser state and observation
   statistics) must be finite. The first NaN or infinity stops the run before that iteration's
   metrics line or checkpoint is written, with `iteration N: <quantity> is nan; ...` naming the
-  newest checkpoint (the last good one): exit code 1. metrics.jsonl therefore stays strict JSON (written with allow_nan=False).
+  newest checkpoint (the last good one): exit code 1. metrics.jsonl therefore stays strict JSON
+  (written with allow_nan=False).
 - A run ends with a `done: ...` line on stdout: iterations, the last iteration's post- and
   pre-adaptation success and return, and where the outputs are.
 
@@ -94,7 +95,8 @@ class TrainConfig:
       coordinator_address: host:port of process 0 for multi-host training (`jax.distributed`);
         empty for a single process.
       num_processes: number of processes in a multi-host run.
-      process_id: this process's index in a multi-host run (process 0 writes config.json, metrics.jsonl and TensorBoard).
+      process_id: this process's index in a multi-host run (process 0 writes config.json,
+        metrics.jsonl and TensorBoard).
       maml: MAML-PPO's hyper-parameters.
     """
 

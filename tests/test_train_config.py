@@ -171,3 +171,11 @@ def test_the_ablations_all_arm_is_the_default_config():
     spec.loader.exec_module(ablation)
     assert parse_args(["--preset", "paper", *ablation.SIZE, *ablation.ARMS["all"]]).maml == TrainConfig().maml
     assert parse_args(["--preset", "paper", *ablation.SIZE]).maml != TrainConfig().maml
+
+
+def test_a_meta_batch_that_does_not_split_over_the_devices_is_named():
+    from mjx_maml.agents.maml_config import MAMLConfig
+
+    assert MAMLConfig(meta_batch_size=4, episodes_per_task=3).envs_per_family(2) == 6
+    with pytest.raises(ValueError, match=r"meta_batch_size 3 does not divide over 2 devices; use a multiple of 2"):
+        MAMLConfig(meta_batch_size=3).envs_per_family(2)

@@ -157,9 +157,9 @@ class MAMLLearner:
     def sample(self, rng: jax.Array) -> tuple[Any, jax.Array]:
         """(tasks, rollout keys) of one meta-iteration for the whole mesh, in device blocks.
 
-        Tasks (F * meta_batch_size,) are drawn family-major and, for each of the `adapt_steps + 1` rollouts, one
-        noise key per task: keys (F * K, adapt_steps + 1, 2). Both are laid out as D device blocks,
-        each family-major.
+        Tasks (F * meta_batch_size,) are drawn family-major and, for each of the `adapt_steps + 1`
+        rollouts, one noise key per task: keys (F * meta_batch_size, adapt_steps + 1, 2). Both are
+        laid out as D device blocks, each family-major.
         """
         task_rng, *phase_rngs = jax.random.split(rng, 1 + self.config.env_rollouts)
         tasks = self.task_set.sample(task_rng, "train", self.config.meta_batch_size)

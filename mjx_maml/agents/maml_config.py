@@ -171,10 +171,10 @@ PAPER_SETTINGS = dict(
     clip=0.1, outer_step="ppo", outer_lr=0.01, outer_epochs=1, outer_kl_stop=0.0, baseline="linear",
     baseline_holdout=False,
 )
+_P, _H = PAPER_SETTINGS, PAPER_SETTINGS["hidden_sizes"]
 # Named algorithm settings for `train --preset NAME`: (one-line description, MAMLConfig fields).
 PRESETS: dict[str, tuple[str, dict]] = {
     "default": ("the best measured configuration (benchmarks/RESULTS.md §11)", {}),
-    "paper": ("the seed paper's Table I (PPO epochs {ppo_epochs}, clip {clip}, inner lr {inner_lr}, outer Adam lr "
-              "{outer_lr}, {hidden}, {adapt_steps} adaptation step in training)".format(
-                  hidden=f"{len(PAPER_SETTINGS['hidden_sizes'])} x {PAPER_SETTINGS['hidden_sizes'][0]}", **PAPER_SETTINGS), PAPER_SETTINGS),
+    "paper": (f"the seed paper's Table I (PPO epochs {_P['ppo_epochs']}, clip {_P['clip']}, inner lr {_P['inner_lr']}, "
+              f"outer Adam lr {_P['outer_lr']}, {len(_H)} x {_H[0]} network)", PAPER_SETTINGS),
 }
