@@ -23,7 +23,7 @@ OUTER_STEPS: tuple[str, ...] = get_args(OuterStep)
 
 @dataclasses.dataclass(frozen=True)
 class MAMLConfig:
-    """Hyper-parameters of MAML-PPO. The defaults are the best measured configuration
+    """Hyper-parameters of MAML-PPO. The defaults are the configuration chosen by measurement
     (benchmarks/RESULTS.md §11: inner SGD at 0.1, one step; TRPO outer step; standardised
     observations, a small-gain mean head and an initial action std of 0.5; the standardised linear
     baseline); `PAPER_SETTINGS` are the seed paper's Table I.
@@ -174,7 +174,7 @@ PAPER_SETTINGS = dict(
 _P, _H = PAPER_SETTINGS, PAPER_SETTINGS["hidden_sizes"]
 # Named algorithm settings for `train --preset NAME`: (one-line description, MAMLConfig fields).
 PRESETS: dict[str, tuple[str, dict]] = {
-    "default": ("the best measured configuration (benchmarks/RESULTS.md §11)", {}),
+    "default": ("the configuration chosen by measurement (benchmarks/RESULTS.md §11)", {}),
     "paper": (f"the seed paper's Table I (PPO epochs {_P['ppo_epochs']}, clip {_P['clip']}, inner lr {_P['inner_lr']}, "
               f"outer Adam lr {_P['outer_lr']}, {len(_H)} x {_H[0]} network)", PAPER_SETTINGS),
 }
