@@ -190,7 +190,9 @@ def summarize(args) -> None:
         "|---|---|---|---|---|---|---|---|---|---|---|"
     )
     (args.out / "table.md").write_text(header + "\n" + "\n".join(table) + "\n")
-    (args.out / "summary.json").write_text(json.dumps(rows, indent=1))
+    finite = lambda x: {k: finite(v) for k, v in x.items()} if isinstance(x, dict) else (  # noqa: E731
+        [finite(v) for v in x] if isinstance(x, (list, tuple)) else None if isinstance(x, float) and math.isnan(x) else x)
+    (args.out / "summary.json").write_text(json.dumps(finite(rows), indent=1, allow_nan=False))  # no interval: null
     print(header + "\n" + "\n".join(table))
 
 
@@ -213,6 +215,8 @@ def main(argv: list[str] | None = None) -> None:
     s = sub.add_parser("summarize", help="the table of every finished job")
     s.add_argument("--out", type=Path, required=True)
     args = parser.parse_args(argv)
+    if args.command == "summarize" and not args.out.is_dir():
+        parser.error(f"--out {args.out}: no such directory (the --out of an earlier `run`)")
     run(args) if args.command == "run" else summarize(args)
 
 
