@@ -164,6 +164,15 @@ def t_interval(values: list[float]) -> tuple[float, float, float]:
     return mean, mean - half, mean + half
 
 
+def nan_to_none(x):
+    """`x` with every NaN (the interval bounds of one seed) as None, so the JSON is standard."""
+    if isinstance(x, dict):
+        return {k: nan_to_none(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [nan_to_none(v) for v in x]
+    return None if isinstance(x, float) and math.isnan(x) else x
+
+
 def summarize(args) -> None:
     rows, table = {}, []
     for task_dir in sorted(p for p in args.out.iterdir() if p.is_dir()):
@@ -190,9 +199,7 @@ def summarize(args) -> None:
         "|---|---|---|---|---|---|---|---|---|---|---|"
     )
     (args.out / "table.md").write_text(header + "\n" + "\n".join(table) + "\n")
-    finite = lambda x: {k: finite(v) for k, v in x.items()} if isinstance(x, dict) else (  # noqa: E731
-        [finite(v) for v in x] if isinstance(x, (list, tuple)) else None if isinstance(x, float) and math.isnan(x) else x)
-    (args.out / "summary.json").write_text(json.dumps(finite(rows), indent=1, allow_nan=False))  # no interval: null
+    (args.out / "summary.json").write_text(json.dumps(nan_to_none(rows), indent=1, allow_nan=False))
     print(header + "\n" + "\n".join(table))
 
 
