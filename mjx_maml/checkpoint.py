@@ -11,7 +11,10 @@ A finalised step can still be unreadable (a file truncated, deleted or overwritt
 one raises a `CheckpointError` whose message is one line (the checkpoint and the first line of
 orbax's error); orbax's full error is its `__cause__`, with what orbax and TensorStore printed to
 stderr meanwhile (often tens of lines of TensorStore specs and asyncio tracebacks, some from other
-threads after the error) attached to it as a note instead of being shown. `restore_newest_readable`
+threads after the error) attached to it as a note instead of being shown. Orbax runs a restore's
+reads in an event loop that it closes at the first failure; `retire_abandoned_reads` ends the reads
+left behind while stderr is still captured, so that nothing of them prints later (at exit, say).
+`restore_newest_readable`
 falls back to older steps; `set_aside` renames an unreadable step to `<step>.unreadable` (which orbax
 ignores), so that the step can be written again.
 
@@ -91,6 +94,37 @@ class StderrCapture:
         self._buffer.close()
 
 
+def retire_abandoned_reads(timeout_s: float = 10.0) -> None:
+    """Ends what a failed orbax restore leaves behind on its closed event loop, so that none of it
+    prints later: TensorStore reads still in flight (which, once done, try to wake the closed loop
+    and print "Event loop is closed") are cancelled and waited for (at most `timeout_s`), tasks that
+    failed too are marked as retrieved (asyncio logs "Task exception was never retrieved" with the
+    whole traceback when it collects one, often at exit) and pending tasks as not to be reported
+    ("Task was destroyed but it is pending!"). Futures of loops still open are left alone."""
+    import asyncio
+
+    import tensorstore as ts
+
+    reads = []
+    for fut in [obj for obj in gc.get_objects() if isinstance(obj, asyncio.Future)]:
+        if not fut.get_loop().is_closed():
+            continue
+        if fut.done():
+            if not fut.cancelled():
+                fut.exception()  # marks the exception as retrieved
+            continue
+        if isinstance(fut, asyncio.Task):
+            fut._log_destroy_pending = False
+        for callback, _ in fut._callbacks or ():  # an awaited TensorStore future cancels itself from here
+            read = getattr(callback, "__self__", None)
+            if isinstance(read, ts.Future) and not read.done():
+                read.cancel()
+                reads.append(read)
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and not all(read.done() for read in reads):
+        time.sleep(0.01)
+
+
 def first_line(err: BaseException) -> str:
     """`Type: first line of the message`, without TensorStore's spec dump, cut to MESSAGE_CHARS."""
     lines = str(err).strip().splitlines()
@@ -154,6 +188,7 @@ class Checkpointer:
                 failure = None
             except Exception as err:  # orbax raises many types (FileNotFoundError, ValueError, tensorstore errors)
                 failure = err
+                retire_abandoned_reads()
                 printed.settle()
         if failure is not None:
             if printed.text:

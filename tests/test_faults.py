@@ -284,6 +284,50 @@ def test_unreadable_checkpoints_give_one_line_not_tensorstore_dumps(finished_run
     assert run.stderr.strip().endswith("the 1 older one(s) failed too")
 
 
+ABANDONED_READS = """
+import asyncio, sys
+import tensorstore as ts
+from mjx_maml.checkpoint import StderrCapture, retire_abandoned_reads
+
+async def fails():
+    raise ValueError("a read that failed too")
+
+async def restore():  # as orbax's does: the first failure ends the loop, the other reads are left
+    promise, read = ts.Promise.new()
+    left = [asyncio.ensure_future(fails()), asyncio.ensure_future(wait(read))]
+    await asyncio.sleep(0.01)
+    return promise, left
+
+async def wait(read):
+    return await read
+
+loop = asyncio.new_event_loop()
+promise, left = loop.run_until_complete(restore())
+loop.close()
+if sys.argv[1] == "retire":
+    with StderrCapture():  # as Checkpointer.restore does: cancelling a read prints at once
+        retire_abandoned_reads()
+promise.set_result(1)  # a read in flight completes later
+print("done", flush=True)
+"""
+
+
+@pytest.mark.parametrize("retire", [False, True])
+def test_abandoned_reads_print_nothing_later(retire):
+    """What a failed orbax restore leaves on its closed event loop (a failed task, a TensorStore read
+    still in flight) prints "Event loop is closed", "Task exception was never retrieved" and "Task
+    was destroyed" later, at exit at the latest, unless `retire_abandoned_reads` ends it. (The CI
+    run of 2026-12-15 failed on such a late print from the restore of a damaged checkpoint.)"""
+    run = subprocess.run([sys.executable, "-c", ABANDONED_READS, "retire" if retire else "keep"], env=cli_env(),
+                         cwd=REPO, capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0 and run.stdout == "done\n", run.stderr
+    if retire:
+        assert run.stderr == ""
+    else:
+        for late in ("Event loop is closed", "Task exception was never retrieved", "Task was destroyed"):
+            assert late in run.stderr, run.stderr
+
+
 def test_kill_during_a_checkpoint_write_then_resume(tmp_path):
     """SIGKILL while checkpoint 4 is written (orbax has written `4.orbax-checkpoint-tmp-*`, not yet
     renamed it): the resume continues from checkpoint 2 and reproduces the uninterrupted run."""
