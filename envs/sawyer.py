@@ -226,14 +226,19 @@ class SawyerEnv:
     def goal_obs(self, episode: dict[str, jax.Array], goal_observable: jax.Array) -> jax.Array:
         return jnp.where(goal_observable, episode["target_pos"], 0.0)
 
+    def observation_bounds(self, goal_observable: bool) -> tuple[np.ndarray, np.ndarray]:
+        """Meta-World's `observation_space` bounds, (39,) float64 each: per frame the hand box (m), the
+        gripper [-1, 1] and unbounded object slots; then the task's `goal_space` if the goal is
+        observable, otherwise [0, 0]."""
+        inf = np.full(14, np.inf)
+        frame_low, frame_high = np.concatenate([HAND_OBS_LOW, [-1.0], -inf]), np.concatenate([HAND_OBS_HIGH, [1.0], inf])
+        goal_low, goal_high = (self.goal_low, self.goal_high) if goal_observable else (np.zeros(3), np.zeros(3))
+        return np.concatenate([frame_low, frame_low, goal_low]), np.concatenate([frame_high, frame_high, goal_high])
+
     def clip_obs(self, obs: jax.Array, goal_observable: jax.Array) -> jax.Array:
-        """Clips to Meta-World's observation space (hand box, gripper [-1, 1], goal space or zeros)."""
-        inf = np.full(7, np.inf)
-        frame_low = np.concatenate([HAND_OBS_LOW, [-1.0], -inf, -inf])
-        frame_high = np.concatenate([HAND_OBS_HIGH, [1.0], inf, inf])
-        low = jnp.concatenate([frame_low, frame_low, jnp.where(goal_observable, jnp.array(self.goal_low), 0.0)])
-        high = jnp.concatenate([frame_high, frame_high, jnp.where(goal_observable, jnp.array(self.goal_high), 0.0)])
-        return jnp.clip(obs, low, high)
+        """Clips to Meta-World's observation space (`observation_bounds`); goal_observable may be traced."""
+        (low, high), (hidden_low, hidden_high) = self.observation_bounds(True), self.observation_bounds(False)
+        return jnp.clip(obs, jnp.where(goal_observable, low, hidden_low), jnp.where(goal_observable, high, hidden_high))
 
     def reset(self, rng: jax.Array, task: Task) -> State:
         """Resets to the task's initial state (the settled robot, objects placed from `task.rand_vec`).

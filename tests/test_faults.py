@@ -442,7 +442,7 @@ def test_interrupted_evaluation_keeps_the_meta_learner_results(finished_run, tmp
 
 # -------------------------------------------------------------------------------------------- help
 def test_commands_import_nothing_heavy_before_parsing():
-    code = ("import sys, mjx_maml.train, mjx_maml.evaluate; "
+    code = ("import sys, mjx_maml.train, mjx_maml.evaluate, mjx_maml.export; "
             "print(sorted(m for m in ('jax', 'envs', 'orbax', 'tensorboardX', 'matplotlib', 'mujoco') if m in sys.modules))")
     run = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=60, env=cli_env())
     assert run.stdout.strip() == "[]", run.stderr[-2000:]

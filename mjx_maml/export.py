@@ -1,0 +1,196 @@
+"""`python -m mjx_maml.export`: a run's meta-policy as plain NumPy arrays, with its MJX score on the
+goals it is to be scored on elsewhere.
+
+    python -m mjx_maml.export --run-dir runs/push --out policy.npz          # 50 test goals per family
+    /path/mw-venv/bin/python scripts/score_in_metaworld.py policy.npz       # the same goals in Meta-World
+
+The .npz (`np.load(path)`) holds
+
+- the network (`mjx_maml.policy.GaussianMLP`): `kernel_<i>` (in, out) and `bias_<i>` (out,) float32 of
+  each Dense layer in order (tanh after every one but the last, whose output is the action mean),
+  `log_std` (4,) (unused by a deterministic policy);
+- the observation standardisation (`mjx_maml.normalization`): `obs_mean`, `obs_var` (39,) and
+  `obs_count` (); with count > 0 the network sees clip((obs - mean) / sqrt(var + variance_floor),
+  -clip, clip), with `variance_floor` and `clip` stored beside them; with count 0, raw observations;
+- the goals: `goal_family` (G,) str, `goal_rand_vec` (G, 6) float32 (Meta-World's `_last_rand_vec`,
+  zero padded past the family's length), `goal_observable` (G,) bool;
+- the MJX score of the mean action (no adaptation) on each goal over `horizon` steps:
+  `mjx_success` (G,) 1.0 if any step succeeded, `mjx_return` (G,) undiscounted return,
+  `mjx_first_success` (G,) int32 1-based step of the first success (0: none);
+- `meta`: a JSON string (format, activation, hidden sizes, the run, its task set, seed and
+  iteration, the split, the horizon).
+
+`mjx_maml.export.numpy_policy(arrays)` is the reference NumPy forward pass (the scorer has its own
+copy, since it runs where this package is not installed).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from pathlib import Path
+from typing import Literal
+
+import tyro
+
+from mjx_maml import cli
+from mjx_maml.outputs import prepare_output_dir
+from mjx_maml.validation import check_finite_fields
+
+PROG = "mjx_maml.export"
+FORMAT = "mjx_maml.policy/1"
+DESCRIPTION = __doc__.split("\n\n")[0]
+
+
+@dataclasses.dataclass(frozen=True)
+class ExportConfig:
+    """Export of a trained run's meta-policy.
+
+    Attributes:
+      run_dir: the training run (its config.json and checkpoints/).
+      out: the .npz to write (default: <run_dir>/policy.npz).
+      checkpoint: the checkpoint (its iteration) to export; 0: the newest.
+      split: whose goals to score: the task set's "test" (meta-test) or "train" variants.
+      goals: goals per family, the first of the split's variants (Meta-World's order), 1 to 50.
+      horizon: env steps of each scored episode (Meta-World's 500).
+      compile_cache: JAX's persistent compilation cache directory ("default": as the other commands).
+    """
+
+    run_dir: Path
+    out: Path | None = None
+    checkpoint: int = 0
+    split: Literal["test", "train"] = "test"
+    goals: int = 50
+    horizon: int = 500
+    compile_cache: str = "default"
+
+    def __post_init__(self):
+        check_finite_fields(self)
+        if self.checkpoint < 0:
+            raise ValueError(f"checkpoint must be >= 0 (0: the newest); got {self.checkpoint}")
+        if not 1 <= self.goals <= 50:
+            raise ValueError(f"goals must be in [1, 50] (Meta-World's variants per family); got {self.goals}")
+        if not 1 <= self.horizon <= 500:
+            raise ValueError(f"horizon must be in [1, 500] (Meta-World's episode length); got {self.horizon}")
+        if self.out is not None and Path(self.out).suffix != ".npz":
+            raise ValueError(f"out must name a .npz file; got {str(self.out)!r}")
+
+    @property
+    def out_path(self) -> Path:
+        return Path(self.out) if self.out is not None else Path(self.run_dir) / "policy.npz"
+
+
+def network_arrays(params) -> dict:
+    """The GaussianMLP's flax params as `kernel_<i>`, `bias_<i>` (Dense layers in order) and `log_std`."""
+    import numpy as np
+
+    inner = params["params"]
+    dense = sorted((k for k in inner if k.startswith("Dense_")), key=lambda k: int(k.split("_")[1]))
+    arrays = {"log_std": np.asarray(inner["log_std"], np.float32)}
+    for i, name in enumerate(dense):
+        arrays[f"kernel_{i}"] = np.asarray(inner[name]["kernel"], np.float32)
+        arrays[f"bias_{i}"] = np.asarray(inner[name]["bias"], np.float32)
+    return arrays
+
+
+def numpy_policy(arrays):
+    """obs (..., 39) -> mean action (..., 4), in NumPy float64, from an export's arrays."""
+    import numpy as np
+
+    n_layers = sum(1 for k in arrays if str(k).startswith("kernel_"))
+    var_floor, clip = float(arrays["variance_floor"]), float(arrays["clip"])
+
+    def act(obs):
+        x = np.asarray(obs, np.float64)
+        if float(arrays["obs_count"]) > 0:
+            x = np.clip((x - arrays["obs_mean"]) / np.sqrt(arrays["obs_var"].astype(np.float64) + var_floor), -clip, clip)
+        for i in range(n_layers):
+            x = x @ arrays[f"kernel_{i}"].astype(np.float64) + arrays[f"bias_{i}"]
+            x = np.tanh(x) if i < n_layers - 1 else x
+        return x
+
+    return act
+
+
+def export(config: ExportConfig, log=lambda message: None) -> dict:
+    """Writes the export (see the module doc); returns its arrays.
+
+    Raises:
+      ValueError: a bad run dir or checkpoint, or an unwritable output (before any computation).
+    """
+    import jax
+    import numpy as np
+
+    from envs import layout
+    from mjx_maml import normalization, runs
+    from mjx_maml.adaptation import deterministic_summary
+    from mjx_maml.evaluate import per_task, run_jitted
+    from mjx_maml.outputs import atomic_path
+    from mjx_maml.rollout import rollout
+
+    runs.read_config(Path(config.run_dir))  # a missing or unreadable run dir first: --out defaults into it
+    prepare_output_dir(config.out_path.parent, "--out's directory")
+    t0 = time.perf_counter()
+    run = runs.load_run(Path(config.run_dir), config.checkpoint)
+    adapter = run.learner.adapter(run.state)
+    families = getattr(run.task_set, f"{config.split}_families")  # the TaskSetLike protocol's
+    split_tasks = getattr(run.task_set, f"{config.split}_tasks")
+    pool = jax.tree.leaves(split_tasks)[0].shape[0] // len(families)
+    if config.goals > pool:
+        raise ValueError(f"goals must be at most {pool} (the variants per family of {run.task_set_name}'s "
+                         f"{config.split} split); got {config.goals}")
+    tasks = layout.pick_variants(split_tasks, len(families), np.tile(np.arange(config.goals), (len(families), 1)))
+    env = run.task_set.make_env(families, config.goals)
+    n = len(families) * config.goals
+    log(f"scoring the meta-policy of iteration {run.iteration} on {config.goals} {config.split} goals of "
+        f"{', '.join(families)} in MJX ({config.horizon} steps, mean actions)")
+
+    def score(params, tasks):
+        traj = rollout(env, adapter.policy.apply, per_task(params, n), tasks, jax.random.split(jax.random.PRNGKey(0), n),
+                       config.horizon, deterministic=True)
+        return deterministic_summary(traj)
+
+    ret, success, length, _ = run_jitted("MJX score", score, (adapter.params, tasks), log)
+    stats = adapter.policy.obs_stats or normalization.ObsStats.init(adapter.policy.observation_size)
+    arrays = {
+        **network_arrays(adapter.params),
+        "obs_mean": np.asarray(stats.mean, np.float32), "obs_var": np.asarray(stats.var, np.float32),
+        "obs_count": np.asarray(stats.count, np.float32),
+        "variance_floor": np.float32(normalization.VARIANCE_FLOOR), "clip": np.float32(normalization.CLIP),
+        "goal_family": np.repeat(np.asarray(families), config.goals),
+        "goal_rand_vec": np.asarray(tasks.rand_vec, np.float32),
+        "goal_observable": np.asarray(tasks.goal_observable, bool),
+        "mjx_success": np.asarray(success, np.float32), "mjx_return": np.asarray(ret, np.float32),
+        "mjx_first_success": np.where(success > 0, length, 0).astype(np.int32),
+    }
+    hidden = [int(arrays[f"bias_{i}"].shape[0]) for i in range(sum(k.startswith("kernel_") for k in arrays) - 1)]
+    arrays["meta"] = np.asarray(json.dumps({
+        "format": FORMAT, "activation": "tanh", "hidden_sizes": hidden, "run_dir": str(Path(config.run_dir).resolve()),
+        "algorithm": run.algorithm, "task_set": run.task_set_name, "seed": run.seed, "iteration": run.iteration,
+        "split": config.split, "horizon": config.horizon,
+    }))
+    with atomic_path(config.out_path) as tmp:
+        np.savez(tmp, **arrays)
+    log(f"wrote {config.out_path} in {time.perf_counter() - t0:.0f} s")
+    return arrays
+
+
+def main(argv: list[str] | None = None) -> None:
+    """The command line: parses `argv`, exports, prints a summary line (MJX success per family)."""
+    try:
+        config = tyro.cli(ExportConfig, args=argv, prog="python -m mjx_maml.export", description=DESCRIPTION)
+        cli.import_envs()
+        import envs.runtime
+
+        envs.runtime.configure(compile_cache=config.compile_cache or None)
+        arrays = export(config, lambda message: cli.status(PROG, message))
+    except ValueError as err:
+        cli.exit_with_error(PROG, err, 2)
+    families = list(dict.fromkeys(arrays["goal_family"].tolist()))
+    rates = ", ".join(f"{f} {100 * arrays['mjx_success'][arrays['goal_family'] == f].mean():.0f}%" for f in families)
+    print(f"done: {config.out_path}; MJX success of the mean action: {rates}")
+
+
+if __name__ == "__main__":
+    main()
