@@ -7,6 +7,8 @@
     state = jax.vmap(env.reset)(jax.random.split(rng, 8), tasks)
     state = jax.vmap(env.step)(state, actions)         # actions: (8, 4)
 
+`envs.render(env, states)` draws states (any leading axes) as RGB frames with Meta-World's cameras
+(the attribute is the function; the module's other names: `from envs.render import cameras, check_view`).
 Mixed families step together through `envs.VectorEnv`; Meta-World's benchmark task sets are in
 `envs.task_sets`. New task families register with `@envs.register`, new task sets with
 `envs.register_task_set` (docs/adding_a_task.md). Importing `envs` sets no process-level state
@@ -19,6 +21,7 @@ runtime.import_mjx_quietly()  # before any module of ours imports MJX: drops its
 from envs.core import EPISODE_LENGTH, OBS_SIZE, ACTION_SIZE, State, Task
 from envs.registry import make, make_tasks, register, sample_tasks, task_names
 from envs.vector import VectorEnv
+from envs.render import render
 from envs import tasks  # noqa: F401  (registers the built-in families, in TASK_NAMES order)
 from envs.task_sets import register_task_set
 
@@ -37,6 +40,7 @@ __all__ = [
     "make_tasks",
     "register",
     "register_task_set",
+    "render",
     "runtime",
     "sample_tasks",
     "task_names",

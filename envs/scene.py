@@ -17,6 +17,7 @@ the weld (1 iteration leaves the arm at qpos0).
 Task fixtures that Meta-World moves by editing `model.body_pos` (drawer, handle box, ...) are moved
 the same way here: each env carries its own `body_pos`, so one compiled model serves a whole batch of
 task variants. (Mocap fixtures would be cheaper but MJX does not move a mocap body's children.)
+The scene has Meta-World's cameras (`CAMERAS`, for `envs.render`); they do not touch the physics.
 """
 
 from __future__ import annotations
@@ -67,6 +68,20 @@ _WALLS = """
     <geom type="box" pos="0.69 0.6 0.06" size="0.01 0.38 0.06" rgba=".5 .5 .5 .3" contype="0" conaffinity="0"/>
 """
 
+# Meta-World v3's cameras (metaworld/assets/objects/assets/xyz_base.xml), with its poses: four fixed in
+# the world and two that ride on the hand. (Meta-World compiles with angle="radian", as this scene does.)
+_WORLD_CAMERAS = """
+    <camera name="topview" pos="0 0.5 1.5"/>
+    <camera name="corner" mode="fixed" pos="-1.1 -0.4 0.6" xyaxes="-1 1 0 -0.2 -0.2 -1"/>
+    <camera name="corner2" fovy="60" mode="fixed" pos="1.3 -0.2 1.1" euler="3.9 2.3 0.6"/>
+    <camera name="corner3" fovy="45" mode="fixed" pos="0.9 0 1.5" euler="3.5 2.7 1"/>
+"""
+_HAND_CAMERAS = """
+    <camera name="behindGripper" mode="track" pos="0 0 -0.5" quat="0 1 0 0" fovy="60"/>
+    <camera name="gripperPOV" mode="track" pos="0.04 -0.06 0" quat="-1 -1.3 0 0" fovy="90"/>
+"""
+CAMERAS: tuple[str, ...] = ("topview", "corner", "corner2", "corner3", "behindGripper", "gripperPOV")  # ids 0..5, as Meta-World's
+
 
 @dataclasses.dataclass(frozen=True)
 class SceneSpec:
@@ -93,9 +108,14 @@ def finger_pairs(*geoms: str) -> tuple[tuple[str, str], ...]:
 
 
 def _robot_xml() -> str:
+    """The robot's body tree (envs/assets/sawyer.xml), with Meta-World's hand cameras on its `hand` body."""
     with open(os.path.join(ASSETS, "sawyer.xml")) as f:
         text = f.read()
-    return re.search(r"<worldbody>(.*)</worldbody>", text, re.S).group(1)
+    robot = re.search(r"<worldbody>(.*)</worldbody>", text, re.S).group(1)
+    robot, found = re.subn(r'(<body name="hand"[^>]*>)', lambda m: m.group(1) + _HAND_CAMERAS, robot, count=1)
+    if not found:
+        raise ValueError(f"{ASSETS}/sawyer.xml has no body named 'hand' for the hand cameras")
+    return robot
 
 
 def _scene_xml(spec: SceneSpec, contact: str) -> str:
@@ -108,6 +128,7 @@ def _scene_xml(spec: SceneSpec, contact: str) -> str:
   <asset>{spec.assets}</asset>
   <worldbody>
     <light directional="true" pos="0 0 2" dir="0 0 -1"/>
+    {_WORLD_CAMERAS}
     {table}
     {_WALLS}
     {_robot_xml()}
