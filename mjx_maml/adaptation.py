@@ -64,6 +64,69 @@ def deterministic_summary(traj: Trajectory) -> tuple[jax.Array, jax.Array, jax.A
     return reward.sum(-1), succeeded, length, jnp.where(until, reward, 0.0).sum(-1)
 
 
+def update_keys(rng: jax.Array, n_updates: int) -> jax.Array:
+    """(U + 1,) PRNGKeys: key u drives update u's rollouts (the last is unused: U + 1 scan steps)."""
+    return jax.random.split(rng, n_updates + 1)
+
+
+def fresh_update(
+    env: BatchEnv,
+    apply_fn: Callable,
+    update: Update,
+    advantage_fn: AdvantageFn,
+    params: Any,
+    opt_state: Any,
+    env_tasks: Any,
+    key: jax.Array,
+    horizon: int,
+) -> tuple[Any, Any, Trajectory]:
+    """One update of every task's params on E fresh stochastic episodes of them.
+
+    Args:
+      env, apply_fn, update, advantage_fn, horizon: as for `update_curve`.
+      params, opt_state: per-task params and optimiser state, leading axis N on every leaf.
+      env_tasks: (N * E,) env tasks, each task repeated E times consecutively (`layout.repeat_episodes`).
+      key: PRNGKey of this update's rollouts (split over the N tasks).
+
+    Returns:
+      (updated params, updated opt_state, the Trajectory (N, E, T, ...) the update was fitted on).
+    """
+    n_tasks = jax.tree.leaves(params)[0].shape[0]
+    traj = rollout(env, apply_fn, params, env_tasks, jax.random.split(key, n_tasks), horizon)
+    adv = jax.vmap(advantage_fn)(traj.obs, traj.reward)
+    params, opt_state = jax.vmap(update)(params, opt_state, traj, adv)
+    return params, opt_state, traj
+
+
+def adapt(
+    env: BatchEnv,
+    apply_fn: Callable,
+    update: Update,
+    advantage_fn: AdvantageFn,
+    params: Any,
+    opt_state: Any,
+    tasks: Any,
+    rng: jax.Array,
+    n_updates: int,
+    horizon: int,
+) -> Any:
+    """Every task's params after U = n_updates fresh-data updates: those `update_curve` measures at
+    step U for the same arguments (same rollout keys, same updates). Arguments as for `update_curve`.
+
+    Returns:
+      The params after U updates, leading axis N on every leaf. Jittable with `n_updates` and
+      `horizon` static.
+    """
+    env_tasks = layout.repeat_episodes(tasks, env.batch_size // jax.tree.leaves(params)[0].shape[0])
+
+    def step(carry, key):
+        p, o, _ = fresh_update(env, apply_fn, update, advantage_fn, *carry, env_tasks, key, horizon)
+        return (p, o), None
+
+    (params, _), _ = jax.lax.scan(step, (params, opt_state), update_keys(rng, n_updates)[:n_updates])
+    return params
+
+
 def update_curve(
     env: BatchEnv,
     eval_env: BatchEnv,
@@ -115,10 +178,8 @@ def update_curve(
         return jax.tree.map(lambda x: jnp.zeros(x.shape, x.dtype), jax.eval_shape(evaluate, p))
 
     def improve(p, o, key):
-        """Fresh stochastic episodes with p, their advantages, one update; and the data's stats."""
-        traj = rollout(env, apply_fn, p, env_tasks, jax.random.split(key, n_tasks), horizon)
-        adv = jax.vmap(advantage_fn)(traj.obs, traj.reward)
-        p, o = jax.vmap(update)(p, o, traj, adv)
+        """One fresh-data update, and the stats of its data."""
+        p, o, traj = fresh_update(env, apply_fn, update, advantage_fn, p, o, env_tasks, key, horizon)
         return p, o, (traj.reward.sum(-1).mean(-1), traj.success.max(-1).mean(-1))
 
     def skip_update(p, o, key):
@@ -133,7 +194,7 @@ def update_curve(
     # U + 1 scan steps (the last only evaluates), so each env's rollout is compiled once.
     counts = jnp.arange(n_updates + 1)
     do_eval, do_update = jnp.isin(counts, jnp.asarray(eval_steps, jnp.int32)), counts < n_updates
-    keys = jax.random.split(rng, n_updates + 1)
+    keys = update_keys(rng, n_updates)
     _, (measured, data) = jax.lax.scan(step, (params, opt_state), (keys, do_eval, do_update))
     measured = tuple(m[jnp.asarray(eval_steps, jnp.int32)] for m in measured)
     data = tuple(d[:n_updates] for d in data)

@@ -57,9 +57,32 @@ def rollout(
     Returns:
       The Trajectory (N, E, T, ...).
     """
+    return _rollout(env, apply_fn, params, tasks, task_rngs, horizon, deterministic, keep_states=False)[0]
+
+
+def rollout_with_states(
+    env: BatchEnv,
+    apply_fn: Callable[[Any, jax.Array], tuple[jax.Array, jax.Array]],
+    params: Any,
+    tasks: Any,
+    task_rngs: jax.Array,
+    horizon: int,
+    deterministic: bool = False,
+) -> tuple[Trajectory, Any]:
+    """`rollout`, also returning the env state at the reset and after every step (e.g. to render it).
+
+    Returns:
+      (the Trajectory (N, E, T, ...), the env states stacked on a leading axis of T + 1: row 0 the
+      reset, row t the state after step t; each leaf (T + 1, *the env state's leaf shape)).
+    """
+    return _rollout(env, apply_fn, params, tasks, task_rngs, horizon, deterministic, keep_states=True)
+
+
+def _rollout(env, apply_fn, params, tasks, task_rngs, horizon, deterministic, keep_states):
+    """The one scan of `rollout` and `rollout_with_states`: (Trajectory, stacked states or None)."""
     n_tasks = jax.tree.leaves(params)[0].shape[0]
     episodes = env.batch_size // n_tasks
-    state = env.reset(task_rngs[0], tasks)
+    first = env.reset(task_rngs[0], tasks)
     step_rngs = jnp.swapaxes(jax.vmap(lambda key: jax.random.split(key, horizon))(task_rngs), 0, 1)  # (T, N)
 
     def step(state, rngs):
@@ -72,10 +95,13 @@ def rollout(
         state = env.step(state, jnp.clip(action, -1.0, 1.0).reshape(env.batch_size, -1))
         reward = state.reward.reshape(n_tasks, episodes)
         success = state.info["success"].reshape(n_tasks, episodes)
-        return state, Trajectory(obs, action, logp, reward, success)
+        return state, (Trajectory(obs, action, logp, reward, success), state if keep_states else None)
 
-    _, traj = jax.lax.scan(step, state, step_rngs)
-    return jax.tree.map(lambda x: jnp.moveaxis(x, 0, 2), traj)
+    _, (traj, states) = jax.lax.scan(step, first, step_rngs)
+    traj = jax.tree.map(lambda x: jnp.moveaxis(x, 0, 2), traj)
+    if keep_states:
+        states = jax.tree.map(lambda a, b: jnp.concatenate([a[None], b]), first, states)
+    return traj, states
 
 
 def episode_stats(traj: Trajectory) -> tuple[jax.Array, jax.Array]:
