@@ -1,5 +1,6 @@
-"""Wall-clock of `python -m mjx_maml.train --help` and `python -m mjx_maml.evaluate --help` (GitHub
-issue 15: under 5 s on the 2-core machine), each run `--repeats` times in a fresh interpreter.
+"""Wall-clock of `python -m mjx_maml.train --help`, `python -m mjx_maml.evaluate --help` and `python -m
+mjx_maml.render --help` (GitHub issue 15: under 5 s on the 2-core machine), each run `--repeats` times in
+a fresh interpreter.
 
     python benchmarks/cli_help.py [--repeats 3] [--out benchmarks/results/cpu_cli_help.json]
 
@@ -20,7 +21,7 @@ from pathlib import Path
 import common
 
 REPO = Path(__file__).resolve().parent.parent
-COMMANDS = ("mjx_maml.train", "mjx_maml.evaluate")
+COMMANDS = ("mjx_maml.train", "mjx_maml.evaluate", "mjx_maml.render")
 
 
 def main(argv: list[str] | None = None) -> None:

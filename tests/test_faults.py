@@ -442,8 +442,8 @@ def test_interrupted_evaluation_keeps_the_meta_learner_results(finished_run, tmp
 
 # -------------------------------------------------------------------------------------------- help
 def test_commands_import_nothing_heavy_before_parsing():
-    code = ("import sys, mjx_maml.train, mjx_maml.evaluate; "
-            "print(sorted(m for m in ('jax', 'envs', 'orbax', 'tensorboardX', 'matplotlib', 'mujoco') if m in sys.modules))")
+    code = ("import sys, mjx_maml.train, mjx_maml.evaluate, mjx_maml.render; "
+            "print(sorted(m for m in ('jax', 'envs', 'orbax', 'tensorboardX', 'matplotlib', 'mujoco', 'PIL', 'imageio', 'av') if m in sys.modules))")
     run = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=60, env=cli_env())
     assert run.stdout.strip() == "[]", run.stderr[-2000:]
 
@@ -451,6 +451,8 @@ def test_commands_import_nothing_heavy_before_parsing():
 @pytest.mark.parametrize("module, listed", [
     ("mjx_maml.train", ["ML1:<task>", "MT1:<task>", "ML10", "MT10", "PAPER", *envs.TASK_NAMES]),
     ("mjx_maml.evaluate", ["variants", "metaworld", "Meta-World's metalearning_evaluation", "adam", "sgd"]),
+    ("mjx_maml.render", ["topview, corner, corner2, corner3, behindGripper, gripperPOV (Meta-World's) and default", "--adapt-steps",
+                         "--variant", "--horizon", "--size INT INT", "--formats"]),
 ])
 def test_help_lists_the_choices(module, listed):
     """(How long --help takes is measured by benchmarks/cli_help.py.)"""
