@@ -6,6 +6,8 @@ configuration are shared (module fixtures) so each program compiles once.
 
 from __future__ import annotations
 
+import functools
+
 import gymnasium
 import jax
 import jax.numpy as jnp
@@ -41,10 +43,16 @@ def actions(seed: int, n: int = N) -> np.ndarray:
     return np.random.default_rng(seed).uniform(-1, 1, (n, 4)).astype(np.float32)
 
 
+@functools.cache
+def direct(family: str):
+    """The family's own batched reset and step, jitted once: (reset(keys, tasks), step(states, actions))."""
+    env = envs.make(family)
+    return jax.jit(jax.vmap(env.reset)), jax.jit(jax.vmap(env.step))
+
+
 def direct_reset_obs(family: str, tasks) -> np.ndarray:
     """The first observations of `tasks` (a batch) from the family's own reset, unwrapped."""
-    env = envs.make(family)
-    return np.asarray(jax.vmap(env.reset)(jax.random.split(jax.random.PRNGKey(0), len(tasks.family)), tasks).obs)
+    return np.asarray(direct(family)[0](jax.random.split(jax.random.PRNGKey(0), len(tasks.family)), tasks).obs)
 
 
 def test_make_vec_as_the_readme_shows_with_meta_worlds_spaces():
@@ -80,15 +88,15 @@ def test_vector_steps_equal_the_envs_own_steps(same_step):
     family_state = same_step.unwrapped._state.envs[0]  # the AutoResetEnv's state of its one family
     np.testing.assert_array_equal(obs, np.asarray(family_state.obs, np.float64))
     np.testing.assert_allclose(obs, direct_reset_obs("reach-v3", family_state.info["task"]), **TOL)
-    env = envs.make("reach-v3")
-    direct = family_state
+    step = direct("reach-v3")[1]
+    state = family_state
     for t in range(T - 1):
         a = actions(t)
         obs, reward, terminated, truncated, info = same_step.step(a)
-        direct = jax.vmap(env.step)(direct, jnp.asarray(a))
-        np.testing.assert_allclose(obs, np.asarray(direct.obs, np.float64), **TOL)
-        np.testing.assert_allclose(reward, np.asarray(direct.reward, np.float64), **TOL)
-        np.testing.assert_array_equal(info["success"], np.asarray(direct.info["success"], np.float64))
+        state = step(state, jnp.asarray(a))
+        np.testing.assert_allclose(obs, np.asarray(state.obs, np.float64), **TOL)
+        np.testing.assert_allclose(reward, np.asarray(state.reward, np.float64), **TOL)
+        np.testing.assert_array_equal(info["success"], np.asarray(state.info["success"], np.float64))
         assert obs.dtype == np.float64 and reward.dtype == np.float64 and terminated.dtype == bool
         assert not terminated.any() and not truncated.any() and "final_obs" not in info
 
@@ -98,7 +106,7 @@ def test_same_step_autoreset_returns_the_new_episode_and_the_final_obs(same_step
     for t in range(T - 1):
         last_obs, *_ = same_step.step(actions(t))
     old_tasks = same_step.unwrapped._state.envs[0].info["task"]
-    stepped = jax.vmap(envs.make("reach-v3").step)(same_step.unwrapped._state.envs[0], jnp.asarray(actions(T)))
+    stepped = direct("reach-v3")[1](same_step.unwrapped._state.envs[0], jnp.asarray(actions(T)))
     obs, reward, terminated, truncated, info = same_step.step(actions(T))
     assert truncated.all() and not terminated.any()
     np.testing.assert_allclose(info["final_obs"], np.asarray(stepped.obs, np.float64), **TOL)
