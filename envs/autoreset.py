@@ -31,8 +31,9 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
-from envs import layout, registry
+from envs import layout
 from envs.core import State, Task
+from envs.vector import VectorEnv
 
 AUTORESET_MODES = ("same_step", "next_step")
 
@@ -42,19 +43,24 @@ class AutoResetState:
     """The batch's state between steps.
 
     Attributes:
-      envs: per family, its envs' batched `State` (leading axis `num_envs / len(families)`).
+      env: the `envs.VectorEnv` state of the batch (its `data`: per family, that family's State).
       rng: PRNGKey for the task draws of later resets.
       ended: (num_envs,) bool, the episode ended in the last step ("next_step" resets these next).
     """
 
-    envs: tuple[State, ...]
+    env: State
     rng: jax.Array
     ended: jax.Array
 
     @property
+    def envs(self) -> tuple[State, ...]:
+        """Per family, its envs' batched `State` (leading axis `num_envs / len(families)`)."""
+        return self.env.data
+
+    @property
     def obs(self) -> jax.Array:
         """(num_envs, 39) float32, the observation each env's next action answers."""
-        return layout.concat_families([s.obs for s in self.envs])
+        return self.env.obs
 
 
 @struct.dataclass
@@ -109,57 +115,45 @@ class AutoResetEnv:
         if autoreset_mode not in AUTORESET_MODES:
             raise ValueError(f"autoreset_mode must be one of {', '.join(AUTORESET_MODES)}; got {autoreset_mode!r}")
         self.families = families
-        self.envs = tuple(registry.make(name) for name in families)
-        self.episode_length = min(env.episode_length for env in self.envs)
+        self.group_size = num_envs // len(families)
+        self.vector = VectorEnv(families, self.group_size)  # the stepping; checks the names and episode lengths
+        self.envs, self.episode_length = self.vector.envs, self.vector.episode_length
         max_episode_steps = self.episode_length if max_episode_steps is None else max_episode_steps
         if not isinstance(max_episode_steps, int) or not 1 <= max_episode_steps <= self.episode_length:
             raise ValueError(f"max_episode_steps must be an int in [1, {self.episode_length}] (the episode length "
                              f"of {', '.join(families)}); got {max_episode_steps!r}")
         self.task_set, self.split, self.num_envs = task_set, split, num_envs
-        self.group_size = num_envs // len(families)
         self.autoreset_mode, self.terminate_on_success = autoreset_mode, terminate_on_success
         self.max_episode_steps = max_episode_steps
         self._pool: Task = task_set.tasks(split)
         self._variants = task_set.variants_per_family(split)
 
-    def _draw_tasks(self, rng: jax.Array) -> list[Task]:
-        """Per family, `group_size` variants drawn uniformly (with replacement) from its pool."""
+    def _fresh(self, rng: jax.Array) -> State:
+        """Every env reset on a task drawn uniformly (with replacement) from its family's variants."""
         index = jax.random.randint(rng, (len(self.families), self.group_size), 0, self._variants)
-        return layout.family_groups(layout.pick_variants(self._pool, len(self.families), index), self.group_size)
-
-    def _fresh(self, rng: jax.Array) -> list[State]:
-        tasks = self._draw_tasks(rng)
-        keys = jax.random.split(rng, len(self.families))
-        return [jax.vmap(env.reset)(jax.random.split(k, self.group_size), t) for env, k, t in zip(self.envs, keys, tasks)]
+        return self.vector.reset(rng, layout.pick_variants(self._pool, len(self.families), index))
 
     def reset(self, rng: jax.Array) -> AutoResetState:
         """Every env on a freshly drawn task variant."""
         rng, draw = jax.random.split(rng)
-        return AutoResetState(tuple(self._fresh(draw)), rng, jnp.zeros(self.num_envs, bool))
+        return AutoResetState(self._fresh(draw), rng, jnp.zeros(self.num_envs, bool))
 
     def step(self, state: AutoResetState, actions: jax.Array) -> tuple[AutoResetState, Transition]:
         """Steps every env with its action of `actions` (num_envs, 4), resetting as the mode says."""
-        if actions.shape != (self.num_envs, 4):
-            raise ValueError(f"actions must have shape ({self.num_envs}, 4); got {actions.shape}")
         rng, draw = jax.random.split(state.rng)
-        stepped = [jax.vmap(env.step)(s, a) for env, s, a in
-                   zip(self.envs, state.envs, layout.family_groups(actions, self.group_size))]
-        cat = lambda get: layout.concat_families([get(s) for s in stepped])  # noqa: E731
-        success = cat(lambda s: s.info["success"])
-        truncated = cat(lambda s: s.info["steps"]) >= self.max_episode_steps
+        stepped = self.vector.step(state.env, actions)  # checks the actions' shape
+        success, reward = stepped.info["success"], stepped.reward
+        truncated = stepped.info["steps"] >= self.max_episode_steps
         terminated = (success > 0) & self.terminate_on_success
         ended = terminated | truncated
         reset = state.ended if self.autoreset_mode == "next_step" else ended
         fresh = jax.lax.cond(jnp.any(reset), self._fresh, lambda _: stepped, draw)
         masks = layout.family_groups(reset, self.group_size)
-        envs = tuple(_where(m, f, s) for m, f, s in zip(masks, fresh, stepped))
-        obs = layout.concat_families([s.obs for s in envs])
-        final_obs = jnp.where(reset[:, None], cat(lambda s: s.obs), 0.0)
+        env = self.vector.combine(tuple(_where(m, f, s) for m, f, s in zip(masks, fresh.data, stepped.data)))
+        final_obs = jnp.where(reset[:, None], stepped.obs, 0.0)
         if self.autoreset_mode == "next_step":  # the reset step reports only the new episode's start
             zero = lambda x: jnp.where(reset, jnp.zeros_like(x), x)  # noqa: E731
-            reward, success, terminated, truncated = map(zero, (cat(lambda s: s.reward), success, terminated, truncated))
+            reward, success, terminated, truncated = map(zero, (reward, success, terminated, truncated))
             final_obs, ended = jnp.zeros_like(final_obs), ended & ~reset
-        else:
-            reward = cat(lambda s: s.reward)
-        out = Transition(obs, reward, terminated, truncated, success, final_obs, reset)
-        return AutoResetState(envs, rng, ended), out
+        out = Transition(env.obs, reward, terminated, truncated, success, final_obs, reset)
+        return AutoResetState(env, rng, ended), out

@@ -48,7 +48,8 @@ class VectorEnv:
     def _groups(self, tree):
         return layout.family_groups(tree, self.group_size)
 
-    def _combine(self, family_states: tuple[State, ...]) -> State:
+    def combine(self, family_states: tuple[State, ...]) -> State:
+        """The batch State of one batched State per family (the `data` of this env's states)."""
         cat = lambda get: layout.concat_families([get(s) for s in family_states])  # noqa: E731
         return State(
             data=family_states,
@@ -68,7 +69,7 @@ class VectorEnv:
             )
         keys = self._groups(jax.random.split(rng, self.batch_size))
         states = tuple(jax.vmap(env.reset)(k, t) for env, k, t in zip(self.envs, keys, self._groups(tasks)))
-        return self._combine(states)
+        return self.combine(states)
 
     def step(self, state: State, actions: jax.Array) -> State:
         """Steps every env. actions: (batch_size, 4)."""
@@ -77,4 +78,4 @@ class VectorEnv:
         states = tuple(
             jax.vmap(env.step)(s, a) for env, s, a in zip(self.envs, state.data, self._groups(actions))
         )
-        return self._combine(states)
+        return self.combine(states)

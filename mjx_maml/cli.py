@@ -54,6 +54,16 @@ def import_envs() -> None:
     import envs  # noqa: F401
 
 
+def configure_process(compile_cache: str) -> None:
+    """What a command does once its arguments are parsed, before it computes anything: imports the
+    envs (`import_envs`) and sets the process-level settings (`envs.runtime.configure`) with JAX's
+    compilation cache at `compile_cache` ("default": the shared one; empty: left as it is)."""
+    import_envs()
+    import envs.runtime
+
+    envs.runtime.configure(compile_cache=compile_cache or None)
+
+
 def status(prog: str, message: str) -> None:
     """A progress or warning line `<prog>: message` on stderr."""
     print(f"{prog}: {message}", file=sys.stderr, flush=True)

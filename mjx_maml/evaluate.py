@@ -388,10 +388,7 @@ def main(argv: list[str] | None = None) -> None:
     """The command line: parses `argv` (default sys.argv), evaluates, prints Table II and a summary line."""
     try:
         config = tyro.cli(EvalConfig, args=argv, prog="python -m mjx_maml.evaluate", description=DESCRIPTION)
-        cli.import_envs()
-        import envs.runtime
-
-        envs.runtime.configure(compile_cache=config.compile_cache or None)
+        cli.configure_process(config.compile_cache)
         result = evaluate(config, lambda message: cli.status(PROG, message))
     except ValueError as err:
         cli.exit_with_error(PROG, err, 2)

@@ -180,10 +180,7 @@ def main(argv: list[str] | None = None) -> None:
     """The command line: parses `argv`, exports, prints a summary line (MJX success per family)."""
     try:
         config = tyro.cli(ExportConfig, args=argv, prog="python -m mjx_maml.export", description=DESCRIPTION)
-        cli.import_envs()
-        import envs.runtime
-
-        envs.runtime.configure(compile_cache=config.compile_cache or None)
+        cli.configure_process(config.compile_cache)
         arrays = export(config, lambda message: cli.status(PROG, message))
     except ValueError as err:
         cli.exit_with_error(PROG, err, 2)

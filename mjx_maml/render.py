@@ -285,12 +285,10 @@ def main(argv: list[str] | None = None) -> None:
         config = tyro.cli(RenderConfig, args=argv, prog="python -m mjx_maml.render", description=DESCRIPTION)
     except ValueError as err:
         cli.exit_with_error(PROG, err, 2)
-    cli.import_envs()
-    import envs.runtime
+    cli.configure_process(config.compile_cache)
     from envs.render import NoGLContext
 
     try:
-        envs.runtime.configure(compile_cache=config.compile_cache or None)
         written = render_videos(config, lambda message: cli.status(PROG, message))
     except ValueError as err:
         cli.exit_with_error(PROG, err, 2)
