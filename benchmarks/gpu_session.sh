@@ -12,6 +12,9 @@
 # run as given, one after another (each once its own compile is done), reading their programs from
 # the cache: the timed runs never share the GPU, though they may share the host with later compiles.
 #
+# JOBS=N (for training runs, which leave the GPU mostly idle at these batch sizes): the commands run
+# N at a time instead, each until the budget, without GPU preallocation, output in $OUT/job-<index>.log.
+#
 # MuJoCo Warp (`impl="warp"`) needs warp-lang, whose 149 MB wheel exceeds what one device call
 # carries (64 MiB). Split it here, carry one part per call while the machine stays warm (30 s after
 # each call), and the measuring call reassembles and installs it (RESULTS.md §4):
@@ -79,6 +82,20 @@ if [ "${WARM:-0}" = 1 ]; then
 fi
 
 export XLA_PYTHON_CLIENT_MEM_FRACTION=${XLA_PYTHON_CLIENT_MEM_FRACTION:-0.6}
+if [ "${JOBS:-1}" -gt 1 ]; then
+  i=0
+  for cmd in "$@"; do
+    while [ "$(jobs -rp | wc -l)" -ge "$JOBS" ]; do wait -n; done
+    left=$((deadline - SECONDS))
+    if [ "$left" -lt 60 ]; then echo "SKIPPED (budget): $cmd"; continue; fi
+    echo "+ [job $i] $cmd (budget left ${left} s, $(date +%T))"
+    ( XLA_PYTHON_CLIENT_PREALLOCATE=false timeout "$left" bash -c "$cmd" >"$OUT/job-$i.log" 2>&1
+      echo "  [job $i] exit $? at $SECONDS s" ) &
+    i=$((i + 1))
+  done
+  wait
+  exit 0
+fi
 i=0
 for cmd in "$@"; do
   if [ "${WARM:-0}" = 1 ]; then

@@ -66,7 +66,7 @@ DESCRIPTION = (
 # device count (see mjx_maml.agents.maml). `imports` only registers extensions (a resume imports the
 # saved ones again).
 RESUMABLE_FIELDS = (
-    "iterations", "checkpoint_every", "out_dir", "resume", "imports",
+    "iterations", "checkpoint_every", "time_budget", "out_dir", "resume", "imports",
     "devices", "cpu_devices", "coordinator_address", "num_processes", "process_id",
 )
 
@@ -85,6 +85,10 @@ class TrainConfig:
       seed: seeds the policy init, task sampling, rollouts and the task set's variants.
       iterations: total meta-iterations (a resumed run continues up to this count).
       checkpoint_every: save a checkpoint every this many iterations (and after the last).
+      time_budget: wall-clock seconds for this call (0: none): no iteration starts that would end
+        past it by the last one's duration, a checkpoint is saved where it stops, and --resume
+        continues (for long runs in capped calls, e.g. 10-minute GPU-machine calls). Counted
+        from the start of training (compile included); at least one iteration runs per call.
       out_dir: run directory.
       resume: continue from the newest checkpoint in out_dir.
       devices: devices the meta-batch is split over (0: every device JAX sees, on every host).
@@ -106,6 +110,7 @@ class TrainConfig:
     seed: int = 0
     iterations: int = 80
     checkpoint_every: int = 10
+    time_budget: float = 0.0
     out_dir: Path = Path("runs/maml")
     resume: bool = False
     devices: int = 0
@@ -121,6 +126,8 @@ class TrainConfig:
             value = getattr(self, name)
             if not isinstance(value, int) or value <= 0:
                 raise ValueError(f"{name} must be a positive integer; got {value!r}")
+        if self.time_budget < 0:
+            raise ValueError(f"time_budget must be >= 0 seconds (0: none); got {self.time_budget}")
         if self.cpu_devices < 0:
             raise ValueError(f"cpu_devices must be >= 0 (0: one per core that divides meta_batch_size); got {self.cpu_devices}")
         if self.devices < 0:
@@ -311,6 +318,7 @@ def train(config: TrainConfig) -> Path:
               f"{config.iterations} asks for no more; pass --iterations N > {done} to continue it", flush=True)
         return metrics_path
 
+    started = time.perf_counter()
     algorithm, settings = load_algorithm(config)
     import envs.task_sets
     import jax
@@ -356,10 +364,16 @@ def train(config: TrainConfig) -> Path:
         f"per iteration over {n_devices} device(s)"
     )
     record: dict[str, Any] = {}
+    stopped_at = None  # the iteration where --time-budget stopped this call
     try:
         with metrics_path.open("a") if is_writer else contextlib.nullcontext() as metrics_file:
             for _ in range(start, config.iterations):
                 t0 = time.perf_counter()
+                if record and config.time_budget and t0 - started + record["time/iteration_s"] > config.time_budget:
+                    stopped_at = record["iteration"]
+                    if checkpointer.latest_step() != stopped_at:
+                        checkpointer.save(train_state)
+                    break
                 rng, key = jax.random.split(train_state.rng)
                 new_state, metrics = meta_iteration(train_state.replace(rng=rng), key)
                 metrics = jax.device_get(metrics)
@@ -401,16 +415,22 @@ def train(config: TrainConfig) -> Path:
             writer.close()
         checkpointer.close()
     if is_writer:
-        print(summary_line(config, start, record), flush=True)
+        print(summary_line(config, start, record, stopped_at), flush=True)
     return metrics_path
 
 
-def summary_line(config: TrainConfig, start: int, record: dict[str, Any]) -> str:
-    """`done: ...` with the iterations run, the last iteration's success and return and the outputs."""
+def summary_line(config: TrainConfig, start: int, record: dict[str, Any], stopped_at: int | None = None) -> str:
+    """`done: ...` with the iterations run, the last iteration's success and return and the outputs, or
+    `stopped at the time budget: ...` with the same and how to continue."""
     finals = "".join(f", post_{key} {record[f'post_{key}']:.2f} (pre {record[f'pre_{key}']:.2f})"
                      for key in ("success", "return") if f"post_{key}" in record)
+    outputs = f"outputs in {config.out_dir} (config.json, metrics.jsonl, tb/, checkpoints/)"
+    if stopped_at is not None:
+        return (f"stopped at the time budget ({config.time_budget:g} s): {stopped_at} of {config.iterations} iterations "
+                f"({stopped_at - start} in this call) of {config.algorithm} on {config.task_set}{finals}; checkpoint "
+                f"{stopped_at} saved; continue with --resume; {outputs}")
     return (f"done: {config.iterations} iterations ({config.iterations - start} in this call) of {config.algorithm} "
-            f"on {config.task_set}{finals}; outputs in {config.out_dir} (config.json, metrics.jsonl, tb/, checkpoints/)")
+            f"on {config.task_set}{finals}; {outputs}")
 
 
 def default_cpu_devices(meta_batch_size: int) -> int:

@@ -74,3 +74,34 @@ def test_cli_rejects_bad_values_with_a_message():
     )
     assert run.returncode == 2
     assert "inner_lr must be > 0; got -1" in run.stderr.decode()
+
+
+def test_time_budget_stops_with_a_checkpoint_and_resume_continues_exactly(tmp_path):
+    """--time-budget (here far below one iteration) stops after one iteration per call, saves a
+    checkpoint there although --checkpoint-every is 5, and --resume calls reproduce the uninterrupted run."""
+    env = env_vars(tmp_path / "jax_cache")
+    reference = tmp_path / "reference"
+    short = ["--iterations", "3"]
+    subprocess.run(train_cmd(reference, *short), env=env, cwd=REPO, check=True, capture_output=True, timeout=120)
+    budgeted = tmp_path / "budgeted"
+    for call, extra in enumerate([(), ("--resume",), ("--resume",)], start=1):
+        run = subprocess.run(train_cmd(budgeted, *short, "--time-budget", "1e-6", *extra), env=env, cwd=REPO,
+                             capture_output=True, text=True, timeout=120)
+        assert run.returncode == 0, run.stderr[-2000:]
+        assert len(deterministic(budgeted / "metrics.jsonl")) == call
+        assert finalized_steps(budgeted / "checkpoints")[-1] == call
+        if call < 3:
+            assert f"stopped at the time budget (1e-06 s): {call} of 3 iterations (1 in this call)" in run.stdout
+            assert "continue with --resume" in run.stdout
+        else:
+            assert "done: 3 iterations (1 in this call)" in run.stdout
+    assert deterministic(budgeted / "metrics.jsonl") == deterministic(reference / "metrics.jsonl")
+
+
+def test_time_budget_must_not_be_negative():
+    run = subprocess.run(
+        [sys.executable, "-m", "mjx_maml.train", "--time-budget", "-5"], cwd=REPO, capture_output=True, timeout=60,
+        env={**os.environ, "PYTHONPATH": str(REPO), "COLUMNS": "200"},  # tyro boxes the message to the width
+    )
+    assert run.returncode == 2
+    assert "time_budget must be >= 0 seconds (0: none); got -5.0" in run.stderr.decode()
