@@ -2,7 +2,7 @@
 
     import envs
     envs.runtime.configure()                           # process settings, before JAX starts
-    env = envs.make("push-v3")
+    env = envs.make("push-v3")                          # impl="warp": MuJoCo Warp's kernels (envs/impls.py)
     tasks = envs.sample_tasks(rng, "push-v3", 8, goal_observable=True)
     state = jax.vmap(env.reset)(jax.random.split(rng, 8), tasks)
     state = jax.vmap(env.step)(state, actions)         # actions: (8, 4)
@@ -16,6 +16,7 @@ Mixed families step together through `envs.VectorEnv`; Meta-World's benchmark ta
 """
 
 from envs import runtime  # noqa: F401  (process-level settings: call envs.runtime.configure() first)
+from envs import impls  # noqa: F401,E402  (the physics implementations: envs.make(name, impl="jax" | "warp" | "auto"))
 
 runtime.import_mjx_quietly()  # before any module of ours imports MJX: drops its warp-lang notice
 from envs import collision  # noqa: E402
@@ -39,6 +40,7 @@ __all__ = [
     "TASK_NAMES",
     "Task",
     "VectorEnv",
+    "impls",
     "make",
     "make_tasks",
     "register",

@@ -31,7 +31,7 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
-from envs import layout
+from envs import layout, warp_physics
 from envs.core import State, Task
 from envs.vector import VectorEnv
 
@@ -87,8 +87,16 @@ class Transition:
 
 
 def _where(mask: jax.Array, a: Any, b: Any) -> Any:
-    """Per env (leading axis), `a` where `mask` else `b`, over matching trees."""
-    return jax.tree.map(lambda x, y: jnp.where(mask.reshape(mask.shape + (1,) * (x.ndim - 1)), x, y), a, b)
+    """Per env (leading axis), `a` where `mask` else `b`, over matching trees. Leaves that have no env
+    axis (impl="warp": the contact buffer all envs share, `envs.warp_physics.is_shared_leaf`) are `b`'s,
+    as `mjx.Data.where` keeps them."""
+
+    def pick(path, x, y):
+        if warp_physics.is_shared_leaf(path):
+            return y
+        return jnp.where(mask.reshape(mask.shape + (1,) * (x.ndim - 1)), x, y)
+
+    return jax.tree_util.tree_map_with_path(pick, a, b)
 
 
 class AutoResetEnv:

@@ -16,7 +16,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from envs import layout, runtime
+from envs import impls, layout, runtime
 from envs.core import RAND_VEC_SIZE, Task
 from envs.sawyer import SawyerEnv
 
@@ -94,16 +94,32 @@ def family_class(name: str) -> type[SawyerEnv]:
     return _FAMILIES[check_name(name)]
 
 
-@functools.lru_cache(maxsize=None)
-def make(name: str) -> SawyerEnv:
-    """The env of one task family (cached: one compiled model per family).
+def make(name: str, impl: str = "jax") -> SawyerEnv:
+    """The env of one task family on physics implementation `impl` (cached: one model per family and impl).
+
+    Args:
+      name: a registered family (`task_names()`).
+      impl: "jax" (MJX's JAX physics), "warp" (MuJoCo Warp's kernels; needs warp-lang) or "auto"
+        ("warp" on a GPU where warp-lang is installed, else "jax"); envs/impls.py.
 
     Warns once per process (`envs.runtime.warn_if_unconfigured`) when JAX runs on the CPU without the
     XLA flags `envs.runtime.configure()` sets.
+
+    Raises:
+      ValueError: for an unknown family or impl (before anything is built); ImportError: naming
+        `pip install 'mjx_maml[warp]'` for impl="warp" where warp-lang is missing.
     """
-    cls = _FAMILIES[check_name(name)]
+    check_name(name)
+    impls.check(impl)
+    if impl == "warp":
+        impls.require_warp()
+    return _make(name, impls.resolve(impl))
+
+
+@functools.lru_cache(maxsize=None)
+def _make(name: str, impl: str) -> SawyerEnv:
     runtime.warn_if_unconfigured()
-    return cls()
+    return _FAMILIES[name](impl)
 
 
 def family_index(name: str) -> int:

@@ -6,6 +6,9 @@ reward (`reward`). Everything here is a pure function of arrays: `reset` and `st
 Tasks find their joints' entries of qpos / qvel by joint name (`qpos_address`, `dof_address`), never
 by position: the addresses are host ints looked up once per model, so the jitted code indexes with
 constants.
+The physics (a step's substeps, a reset's kinematics) runs on MJX's JAX implementation or on MuJoCo
+Warp (`SawyerEnv(impl="warp")`, `envs.make(name, impl=...)`; envs/impls.py, envs/warp_physics.py);
+everything else here is the same code for both.
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ import mujoco
 import numpy as np
 from mujoco import mjx
 
-from envs import scene
+from envs import impls, scene, warp_physics
 from envs.core import ACTION_SIZE, EPISODE_LENGTH, OBS_SIZE, State, Task, sanitize_action
 
 ACTION_SCALE = 0.01  # m of mocap motion per unit action
@@ -84,6 +87,8 @@ class SawyerEnv:
       min_object_goal_xy: Meta-World's rejection threshold between rand[0:2] and rand[3:5] (0: none).
       mocap_low: (3,) lower bound of the mocap target (Meta-World's hand_low; lever-pull lowers z).
       episode_length: steps until `truncation` (Meta-World's max_path_length, 500).
+
+    Instance attribute `impl`: "jax" or "warp", the physics implementation it was built for.
     """
 
     name: ClassVar[str]
@@ -99,9 +104,22 @@ class SawyerEnv:
     action_size = ACTION_SIZE
     episode_length = EPISODE_LENGTH
 
-    def __init__(self) -> None:
+    def __init__(self, impl: str = "jax") -> None:
+        """Builds the task's scene for physics implementation `impl`, "jax" or "warp" (envs/impls.py).
+
+        Raises:
+          ValueError: for an `impl` other than "jax" or "warp"; ImportError: for "warp" without warp-lang.
+        """
+        self.impl: str = impls.check(impl, allow_auto=False)
+        if impl == "warp":
+            impls.require_warp()
         self.mj_model: mujoco.MjModel = scene.build_model(self.scene_spec())
-        self.mjx_model = mjx.put_model(self.mj_model)
+        self._warp: warp_physics.WarpPhysics | None = None
+        if impl == "warp":
+            self._warp = warp_physics.WarpPhysics(self.name, self.mj_model)
+            self.mjx_model = self._warp.model
+        else:
+            self.mjx_model = mjx.put_model(self.mj_model)
         self.settled = scene.settle(self.mj_model, self.hand_init_pos)
         ids = self.mj_model
         joints = [ids.joint(j) for j in range(ids.njnt)]
@@ -112,7 +130,7 @@ class SawyerEnv:
         self._left_pad, self._right_pad = ids.body("leftpad").id, ids.body("rightpad").id
         self._left_claw, self._right_claw = ids.body("leftclaw").id, ids.body("rightclaw").id
         self._ee_sites = jnp.array([ids.site("rightEndEffector").id, ids.site("leftEndEffector").id])
-        self._data0 = mjx.make_data(self.mjx_model)
+        self._data0 = self._warp.data0 if self._warp else mjx.make_data(self.mjx_model)
 
     # ----------------------------------------------------------------------------- joint addresses
     def qpos_address(self, joint: str) -> int:
@@ -202,6 +220,17 @@ class SawyerEnv:
         """The MJX model with this task variant's body placements (batched per env under vmap)."""
         return self.mjx_model.replace(body_pos=body_pos)
 
+    def _kinematics(self, model: mjx.Model, data: mjx.Data) -> mjx.Data:
+        """A reset's positions (`mjx.kinematics`; under warp also the world-static geoms' poses)."""
+        return self._warp.kinematics(model, data) if self._warp else mjx.kinematics(model, data)
+
+    def _physics(self, model: mjx.Model, data: mjx.Data) -> mjx.Data:
+        """One env step's physics: `scene.FRAME_SKIP` substeps, then the kinematics of the new qpos."""
+        if self._warp:
+            return self._warp.step(model, data)
+        data = jax.lax.fori_loop(0, scene.FRAME_SKIP, lambda _, d: mjx.step(model, d), data)
+        return mjx.kinematics(model, data)
+
     @property
     def rand_size(self) -> int:
         return len(self.rand_low)
@@ -259,7 +288,7 @@ class SawyerEnv:
         qvel = jnp.zeros(model.nv).at[robot].set(jnp.asarray(self.settled.qvel[robot]))
         data = self._data0.replace(qpos=qpos, qvel=qvel, mocap_pos=mocap_pos, mocap_quat=mocap_quat)
         # Positions only: the observation needs kinematics, and every step starts with a full forward pass.
-        data = mjx.kinematics(self._model(body_pos), data)
+        data = self._kinematics(self._model(body_pos), data)
         episode = {
             "init_tcp": jnp.asarray(self.settled.tcp),
             "hand_init_pos": jnp.asarray(self.hand_init_pos),
@@ -286,8 +315,7 @@ class SawyerEnv:
         target = jnp.clip(data.mocap_pos[0] + action[:3] * ACTION_SCALE, np.asarray(self.mocap_low), MOCAP_HIGH)
         data = data.replace(mocap_pos=target[None], ctrl=jnp.array([action[3], -action[3]]))
         model = self._model(state.info["body_pos"])
-        data = jax.lax.fori_loop(0, scene.FRAME_SKIP, lambda _, d: mjx.step(model, d), data)
-        data = mjx.kinematics(model, data)
+        data = self._physics(model, data)
         task, episode = state.info["task"], state.info["episode"]
         frame = self.frame(data)
         obs = jnp.concatenate([frame, state.info["prev_frame"], self.goal_obs(episode, task.goal_observable)])
@@ -314,4 +342,4 @@ class SawyerEnv:
         return jax.jit(self.step)
 
     def __repr__(self) -> str:
-        return f"{type(self).__name__}({self.name!r})"
+        return f"{type(self).__name__}({self.name!r})" if self.impl == "jax" else f"{type(self).__name__}({self.name!r}, impl={self.impl!r})"

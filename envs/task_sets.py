@@ -16,6 +16,7 @@ meta-batches from them inside `jit`.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import re
 from collections.abc import Callable, Sequence
 from typing import Any, Protocol, runtime_checkable
@@ -24,7 +25,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from envs import layout, registry
+from envs import impls, layout, registry
 from envs.core import BatchEnv, Task
 from envs.vector import VectorEnv
 
@@ -258,16 +259,48 @@ def describe() -> list[tuple[str, str]]:
     return [(name, entry.description) for name, entry in _TASK_SETS.items()]
 
 
-def get(name: str, seed: int = 0) -> TaskSetLike:
+def with_impl(task_set: TaskSetLike, impl: str) -> TaskSetLike:
+    """`task_set` whose batch envs run on physics implementation `impl` (envs/impls.py).
+
+    A `TaskSet` stepping `envs.VectorEnv`s gets `make_env = VectorEnv(..., impl=impl)` ("auto"
+    resolved; "jax" leaves it as it is). A task set with envs of its own (another `make_env`) is left
+    as it is for "jax" and "auto" (which then means its own envs).
+
+    Raises:
+      ValueError: for a bad `impl`, or "warp" for a task set whose envs are not `envs.VectorEnv`s.
+    """
+    impls.check(impl)
+    own_envs = not (isinstance(task_set, TaskSet) and task_set.make_env is VectorEnv)
+    if impl == "warp" and own_envs:
+        raise ValueError(f"impl='warp' is for the MJX task families' envs.VectorEnv; task set "
+                         f"{getattr(task_set, 'name', type(task_set).__name__)!r} builds envs of its own")
+    if own_envs or impls.resolve(impl) == "jax":
+        return task_set
+    impls.require_warp()
+    return dataclasses.replace(task_set, make_env=functools.partial(VectorEnv, impl="warp"))
+
+
+def impl_of(task_set: TaskSetLike) -> str:
+    """The physics implementation of the batch envs `task_set.make_env` builds: "warp" for a task set
+    of `with_impl(..., "warp")`, "jax" otherwise (also for task sets with envs of their own)."""
+    make_env = getattr(task_set, "make_env", None)
+    return make_env.keywords.get("impl", "jax") if isinstance(make_env, functools.partial) else "jax"
+
+
+def get(name: str, seed: int = 0, impl: str = "jax") -> TaskSetLike:
     """The task set registered as `name` (or covered by a registered pattern), built with `seed`.
 
     Built in: "ML1:<task>", "MT1:<task>" (<task> any registered family), "ML10", "MT10", "PAPER".
+    `impl`: the physics of its batch envs, "jax", "warp" or "auto" (`with_impl`; envs/impls.py).
 
     Raises:
       ValueError: naming the allowed names for an unknown set, the known families for an unknown
-        <task>, and the missing families for a set whose families are not all implemented yet.
+        <task>, and the missing families for a set whose families are not all implemented yet; a bad
+        `impl` (before the set is built).
       TypeError: if the registered factory returns no `TaskSetLike`.
+      ImportError: impl="warp" where warp-lang is missing (naming `pip install 'mjx_maml[warp]'`).
     """
+    impls.check(impl)
     if name in _TASK_SETS:
         entry, args = _TASK_SETS[name], (seed,)
     elif (pattern := _pattern_of(name)) is not None:
@@ -280,7 +313,7 @@ def get(name: str, seed: int = 0) -> TaskSetLike:
     task_set = entry.factory(*args)
     if not isinstance(task_set, TaskSetLike):
         raise TypeError(f"the factory of task set {name!r} returned {type(task_set).__name__}, not a task set (TaskSetLike)")
-    return task_set
+    return with_impl(task_set, impl)
 
 
 register_task_set("ML1:<task>", ml1)

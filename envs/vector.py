@@ -13,7 +13,7 @@ from collections.abc import Sequence
 
 import jax
 
-from envs import layout, registry
+from envs import impls, layout, registry
 from envs.core import ACTION_SIZE, OBS_SIZE, State, Task
 
 
@@ -24,12 +24,14 @@ class VectorEnv:
     `TaskSet.sample` return it) and `step(state, actions)` takes (batch_size, 4) actions. The returned
     State has batched `obs` (B, 39), `reward` (B,), `done` (B,), `metrics`/`info` entries `success`,
     `truncation` (B,) and `steps` (B,); its `data` holds each family's own batched State.
+    `impl` ("jax", "warp" or "auto"; envs/impls.py) is every family's physics implementation.
     """
 
     observation_size = OBS_SIZE
     action_size = ACTION_SIZE
 
-    def __init__(self, family_names: Sequence[str], group_size: int) -> None:
+    def __init__(self, family_names: Sequence[str], group_size: int, impl: str = "jax") -> None:
+        impls.check(impl)
         if isinstance(family_names, str):
             family_names = (family_names,)
         if not family_names:
@@ -39,7 +41,8 @@ class VectorEnv:
         self.family_names = tuple(registry.check_name(n) for n in family_names)
         self.group_size = group_size
         self.batch_size = len(self.family_names) * group_size
-        self.envs = tuple(registry.make(n) for n in self.family_names)
+        self.envs = tuple(registry.make(n, impl) for n in self.family_names)
+        self.impl: str = self.envs[0].impl
         lengths = {env.name: env.episode_length for env in self.envs}
         if len(set(lengths.values())) != 1:
             raise ValueError(f"the families of one VectorEnv must share an episode length; got {lengths}")
