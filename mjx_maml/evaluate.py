@@ -84,6 +84,9 @@ class EvalConfig:
         task set and algorithm settings must equal this evaluation's, and so must the checkpoint
         when the run standardises observations (PPO's policy uses the checkpoint's statistics;
         otherwise PPO from scratch does not depend on the checkpoint).
+      impl: the envs' physics: "jax" (MJX), "warp" (MuJoCo Warp; needs `pip install
+        'mjx_maml[warp]'`) or "auto" ("warp" on a GPU where warp-lang is installed, else "jax"),
+        whichever the run trained on (envs/impls.py).
       compile_cache: JAX's persistent compilation cache directory, so a re-evaluation of the same
         shapes skips MJX's minutes-long CPU compiles; "default": $MJX_MAML_JAX_CACHE or
         ~/.cache/mjx_maml/jax (the tests' cache); empty: off. A process-level setting: the command
@@ -106,6 +109,7 @@ class EvalConfig:
     baseline: bool = True
     baseline_from: Path | None = None
     compile_cache: str = "default"
+    impl: Literal["jax", "warp", "auto"] = "auto"
     ppo: PPOConfig = PPOConfig()
     metaworld: MetaWorldSettings = MetaWorldSettings()
 
@@ -120,6 +124,8 @@ class EvalConfig:
         bad = [k for k in self.report_steps if not 0 <= k <= self.updates]
         if bad:
             raise ValueError(f"report_steps {bad} outside [0, {self.updates}] (the adaptation steps K of the protocol)")
+        if self.impl not in ("jax", "warp", "auto"):
+            raise ValueError(f"impl must be one of 'jax', 'warp', 'auto'; got {self.impl!r}")
         if self.ppo.variants and self.protocol != "variants":
             raise ValueError(f"ppo.variants must be 0 under {self.protocol!r}; got {self.ppo.variants}")
         if self.episodes and self.protocol == "metaworld":
@@ -306,7 +312,7 @@ def evaluate(config: EvalConfig, log: Log = _quiet) -> dict:
 
     which = f"checkpoint {config.checkpoint}" if config.checkpoint else "newest checkpoint"
     log(f"loading the run in {config.run_dir} ({which})")
-    run = runs.load_run(config.run_dir, config.checkpoint)
+    run = runs.load_run(config.run_dir, config.checkpoint, impl=config.impl)
     task_set = run.task_set
     families = tuple(task_set.test_families)
     plan = make_plan(config, run)

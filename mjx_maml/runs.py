@@ -73,8 +73,11 @@ def read_config(run_dir: Path) -> dict:
     return saved
 
 
-def load_run(run_dir: Path, step: int = 0) -> Run:
+def load_run(run_dir: Path, step: int = 0, impl: str = "jax") -> Run:
     """Reads `run_dir`'s config.json, rebuilds its learner and restores checkpoint `step` (0: the newest).
+
+    `impl`: the physics of the task set's envs ("jax", "warp" or "auto"; envs/impls.py), whichever the
+    run was trained on (the policy does not depend on it).
 
     Raises:
       ValueError: naming the run dir, config file or checkpoint that is missing, unreadable or corrupt
@@ -98,7 +101,7 @@ def load_run(run_dir: Path, step: int = 0) -> Run:
     checkpoints = run_dir / "checkpoints"
     if not checkpoints.is_dir():
         raise ValueError(f"run dir {run_dir} has no checkpoints ({checkpoints} is missing)")
-    task_set = envs.task_sets.get(saved["task_set"], saved["seed"])
+    task_set = envs.task_sets.get(saved["task_set"], saved["seed"], impl=impl)
     families = tuple(task_set.train_families)
     learner = algorithm.make_learner(config, task_set.make_env(families, config.envs_per_family(1)), task_set)
     checkpointer = Checkpointer(checkpoints)

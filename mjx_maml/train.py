@@ -41,7 +41,7 @@ import os
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import tyro
 
@@ -97,6 +97,9 @@ class TrainConfig:
       num_processes: number of processes in a multi-host run.
       process_id: this process's index in a multi-host run (process 0 writes config.json,
         metrics.jsonl and TensorBoard).
+      impl: the envs' physics: "jax" (MJX), "warp" (MuJoCo Warp; needs `pip install
+        'mjx_maml[warp]'`) or "auto" ("warp" on a GPU where warp-lang is installed, else "jax"; a
+        --resume keeps the saved run's). config.json records the one used (envs/impls.py).
       maml: MAML-PPO's hyper-parameters.
     """
 
@@ -113,6 +116,7 @@ class TrainConfig:
     coordinator_address: str = ""
     num_processes: int = 1
     process_id: int = 0
+    impl: Literal["jax", "warp", "auto"] = "auto"
     maml: MAMLConfig = MAMLConfig(meta_batch_size=10, episodes_per_task=4, horizon=150, hidden_sizes=(100, 100))
 
     def __post_init__(self):
@@ -127,6 +131,8 @@ class TrainConfig:
             raise ValueError(f"devices must be >= 0 (0: all devices); got {self.devices}")
         if not 0 <= self.process_id < self.num_processes:
             raise ValueError(f"process_id must be in [0, num_processes={self.num_processes}); got {self.process_id}")
+        if self.impl not in ("jax", "warp", "auto"):
+            raise ValueError(f"impl must be one of 'jax', 'warp', 'auto'; got {self.impl!r}")
         if self.num_processes > 1 and not self.coordinator_address:
             raise ValueError("a multi-process run (num_processes > 1) needs --coordinator-address host:port")
 
@@ -173,6 +179,9 @@ def check_resumable(saved: dict[str, Any], config: TrainConfig) -> None:
     def show(value: Any) -> str:
         return "(absent)" if value is absent else repr(value)
 
+    before.setdefault("impl", "jax")  # runs saved before --impl existed ran on MJX's JAX physics
+    if now.get("impl") == "auto":  # a resume with --impl auto runs on the saved run's impl
+        now["impl"] = before["impl"]
     keys = [*now, *(k for k in before if k not in now)]
     diffs = [f"{k}: saved {show(before.get(k, absent))}, now {show(now.get(k, absent))}" for k in keys
              if k.split(".")[0] not in RESUMABLE_FIELDS and before.get(k, absent) != now.get(k, absent)]
@@ -324,7 +333,10 @@ def train(config: TrainConfig) -> Path:
         jax.distributed.initialize(config.coordinator_address, config.num_processes, config.process_id)
     mesh = device_mesh(config.devices or None)
     n_devices = mesh.devices.size
-    task_set = envs.task_sets.get(config.task_set, config.seed)
+    if config.impl == "auto" and config.resume:
+        config = dataclasses.replace(config, impl=json.loads(config_path.read_text()).get("impl", "jax"))
+    task_set = envs.task_sets.get(config.task_set, config.seed, impl=config.impl)
+    config = dataclasses.replace(config, impl=envs.task_sets.impl_of(task_set))  # "auto" resolved, for config.json
     families = tuple(task_set.train_families)
     env = task_set.make_env(families, settings.envs_per_family(n_devices))
     learner = algorithm.make_learner(settings, env, task_set, mesh)
