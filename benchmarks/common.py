@@ -59,10 +59,12 @@ class SteppingProgram:
     placed with `NamedSharding` on the batch axis); a device with one block `vmap`s it directly (plain
     vmap), one with several steps them one after another with `lax.map` (chunking). Env `i` of the
     global batch (blocks in order, family-major inside a block) uses action stream `i % 16` and the
-    ML1 train task `j % 50` of its family (j its index inside its family's group).
+    ML1 train task `j % 50` of its family (j its index inside its family's group). `impl`: the
+    envs' physics ("jax", "warp" or "auto"; envs/impls.py).
     """
 
-    def __init__(self, families: tuple[str, ...], batch_size: int, steps: int, n_devices: int = 1, chunk: int = 0):
+    def __init__(self, families: tuple[str, ...], batch_size: int, steps: int, n_devices: int = 1, chunk: int = 0,
+                 impl: str = "jax"):
         n_fam = len(families)
         local = batch_size // n_devices
         block = chunk or local
@@ -75,7 +77,7 @@ class SteppingProgram:
         self.n_devices, self.block = n_devices, block
         self.n_blocks = batch_size // block
         self.blocks_per_device = self.n_blocks // n_devices
-        self.env = envs.VectorEnv(families, block // n_fam)
+        self.env = envs.VectorEnv(families, block // n_fam, impl=impl)
         self.mesh = Mesh(np.array(jax.devices()[:n_devices]), ("batch",))
 
     # Inputs --------------------------------------------------------------------------------------

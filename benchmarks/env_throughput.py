@@ -95,16 +95,17 @@ def worker(spec: dict) -> dict:
         return {"error": f"needs {n_devices} devices; {jax.devices()[0].platform} has {len(jax.devices())}"}
     families = tuple(spec["families"])
     chunk = resolve_chunk(spec["chunk"], jax.devices()[0].platform)
+    impl = common.envs.impls.resolve(spec.get("impl", "jax"))
     load_before = common.load_average()
     if spec.get("per_family"):
         per_family, block = plan(1, math.ceil(spec["requested_batch"] / len(families)), 1, chunk)
-        programs = [common.SteppingProgram((family,), per_family, spec["steps"], 1, block) for family in families]
+        programs = [common.SteppingProgram((family,), per_family, spec["steps"], 1, block, impl) for family in families]
         batch = per_family * len(families)
     else:
         batch, block = plan(len(families), spec["requested_batch"], n_devices, chunk)
-        programs = [common.SteppingProgram(families, batch, spec["steps"], n_devices, block)]
+        programs = [common.SteppingProgram(families, batch, spec["steps"], n_devices, block, impl)]
     result = common.measure_programs(programs, spec["repeats"], spec.get("compile_only", False))
-    return {**result, "batch": batch, "block": block, "load_before": load_before, "load_after": common.load_average(), "machine": common.machine_info()}
+    return {**result, "impl": impl, "batch": batch, "block": block, "load_before": load_before, "load_after": common.load_average(), "machine": common.machine_info()}
 
 
 def fmt_row(row: dict) -> str:
@@ -134,6 +135,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--repeats", type=int, default=3, help="timed runs per measurement (after one warm-up)")
     parser.add_argument("--timeout", type=float, default=420.0, help="seconds per measurement before its process is killed")
     parser.add_argument("--compile-only", action="store_true", help="compile each measurement's program and stop (fills JAX's persistent compilation cache when JAX_COMPILATION_CACHE_DIR is set; see gpu_session.sh)")
+    parser.add_argument("--impl", choices=common.envs.impls.CHOICES, default="auto", help="the envs' physics: jax (MJX), warp (MuJoCo Warp) or auto (warp on a GPU with warp-lang, else jax); each row records the one used")
     parser.add_argument("--out", type=Path, help="write all results as JSON here")
     parser.add_argument("--worker", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -167,6 +169,7 @@ def main(argv: list[str] | None = None) -> None:
                 spec = {
                     "families": families, "requested_batch": requested, "chunk": args.chunk, "devices": n_devices, "steps": args.steps,
                     "repeats": args.repeats, "compile_only": args.compile_only, "per_family": variant == "per-family",
+                    "impl": args.impl,
                 }
                 start = time.perf_counter()
                 result = common.run_worker(Path(__file__), spec, args.timeout, flags)

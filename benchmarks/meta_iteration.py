@@ -69,22 +69,22 @@ def ml10_size_families(spec: str) -> tuple[str, ...]:
     return tuple(registry.check_name(f) for f in families)
 
 
-def setup(size: str, families_spec: str):
-    """(config, env, task_set, description) of a benchmark size."""
+def setup(size: str, families_spec: str, impl: str = "jax"):
+    """(config, env, task_set, description) of a benchmark size, its envs on physics `impl` (envs/impls.py)."""
     if size == "ml10":
         families = ml10_size_families(families_spec)
         n_families = len(families)
         config = MAMLConfig(meta_batch_size=ML10_TASKS // n_families, episodes_per_task=ML10_EPISODES, horizon=ML10_HORIZON)
-        task_set = mixed_task_set(families)
+        task_set = task_sets.with_impl(mixed_task_set(families), impl)
     else:
         train = TrainConfig()
         config = train.maml
-        task_set = task_sets.get(train.task_set, train.seed)
+        task_set = task_sets.get(train.task_set, train.seed, impl=impl)
         families = task_set.train_families
     env = task_set.make_env(families, config.envs_per_family(1))  # the pieces and the total run on one device
     desc = (
         f"{size}: {len(families)} families x {config.meta_batch_size} tasks x {config.episodes_per_task} episodes "
-        f"x {config.horizon} steps ({', '.join(families)})"
+        f"x {config.horizon} steps ({', '.join(families)}), impl {task_sets.impl_of(task_set)}"
     )
     return config, env, task_set, desc
 
@@ -144,11 +144,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--skip-pieces", action="store_true", help="time only the single jitted meta_iteration")
     parser.add_argument("--skip-total", action="store_true", help="time only the separately jitted pieces")
     parser.add_argument("--compile-only", action="store_true", help="compile every program and stop (fills JAX's persistent compilation cache when JAX_COMPILATION_CACHE_DIR is set; see gpu_session.sh)")
+    parser.add_argument("--impl", choices=envs.impls.CHOICES, default="auto", help="the envs' physics: jax (MJX), warp (MuJoCo Warp) or auto (warp on a GPU with warp-lang, else jax); recorded as \"impl\"")
     parser.add_argument("--out", type=Path, help="write the results as JSON here")
     args = parser.parse_args(argv)
 
     try:
-        config, env, task_set, desc = setup(args.size, args.families)
+        config, env, task_set, desc = setup(args.size, args.families, args.impl)
     except ValueError as err:
         parser.error(str(err))
     learner = MAMLLearner(config, env, task_set)
@@ -158,6 +159,7 @@ def main(argv: list[str] | None = None) -> None:
         "machine": common.machine_info(),
         "command": " ".join(sys.argv),
         "size": args.size,
+        "impl": task_sets.impl_of(task_set),
         "description": desc,
         "env_steps_per_iteration": learner.env_steps_per_iteration,
         "compile_only": args.compile_only,
