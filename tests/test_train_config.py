@@ -107,6 +107,16 @@ def test_resume_with_a_different_config(finished_run, tmp_path):
         train(config)
 
 
+def test_config_json_records_the_impl_used_and_a_resume_keeps_it(finished_run, tmp_path):
+    saved = json.loads((finished_run.out_dir / "config.json").read_text())
+    assert finished_run.impl == "auto" and saved["impl"] == "jax"  # the point-mass set steps its own (JAX) envs
+    with pytest.raises(ValueError, match="impl must be one of 'jax', 'warp', 'auto'; got 'wrap'"):
+        TrainConfig(impl="wrap")
+    config = copy_run(finished_run, tmp_path, resume=True, impl="warp")
+    with pytest.raises(ValueError, match="impl: saved 'jax', now 'warp'"):
+        train(config)
+
+
 def test_unfinished_save_is_ignored_and_resume_extends_the_run(finished_run, tmp_path):
     """A step orbax did not finalise (killed mid-save: `<step>.orbax-checkpoint-tmp*`) is skipped."""
     config = copy_run(finished_run, tmp_path, resume=True, iterations=3)
