@@ -37,7 +37,8 @@ from the env's own body poses at every reset; the steps then keep them, as the f
 
 Box-box pairs use MuJoCo Warp's primitive box-box collider (the native CCD path disabled in this
 model, `mjDSBL_NATIVECCD`), which writes up to 8 contacts, each with its own depth, as MJX's
-JAX box-box collider does (benchmarks/RESULTS.md §4).
+JAX box-box collider does (benchmarks/RESULTS.md §4). envs/collision.py's fix of MJX's capsule-box
+collider patches MJX's JAX collision table only; Warp has its own colliders (a port of MuJoCo C's).
 """
 
 from __future__ import annotations
