@@ -73,6 +73,8 @@ class EvalConfig:
       protocol: "variants" or "metaworld" (listed above; `mjx_maml.protocols`).
       variants: N, test variants per family ("variants" protocol).
       adapt_steps: K, adaptation updates ("variants" protocol).
+      split: "test" (the default: unseen variants, and the test families) or "train" (the
+        meta-training families' variants: against "test", the generalisation gap) ("variants" protocol).
       report_steps: steps k in [0, K] reported in eval.json, the tables and Fig. 3 (empty: 0..K).
       episodes: stochastic episodes per variant and update (0: the run's episodes_per_task).
       horizon: env steps per episode (0: the run's horizon; metaworld.horizon under "metaworld").
@@ -101,6 +103,7 @@ class EvalConfig:
     protocol: ProtocolName = "variants"
     variants: int = VariantsSettings.variants
     adapt_steps: int = VariantsSettings.adapt_steps
+    split: Literal["test", "train"] = "test"
     report_steps: tuple[int, ...] = ()
     episodes: int = 0
     horizon: int = 0
@@ -117,7 +120,7 @@ class EvalConfig:
         check_finite_fields(self)
         if self.protocol not in PROTOCOL_SUMMARIES:
             raise ValueError(f"unknown protocol {self.protocol!r}; allowed: {', '.join(PROTOCOL_SUMMARIES)}")
-        VariantsSettings(self.variants, self.adapt_steps)  # validates N and K
+        VariantsSettings(self.variants, self.adapt_steps, self.split)  # validates N and K
         for name in ("episodes", "horizon", "checkpoint"):
             if getattr(self, name) < 0:
                 raise ValueError(f"{name} must be >= 0 (0: the run's value / newest); got {getattr(self, name)!r}")
@@ -128,13 +131,15 @@ class EvalConfig:
             raise ValueError(f"impl must be one of 'jax', 'warp', 'auto'; got {self.impl!r}")
         if self.ppo.variants and self.protocol != "variants":
             raise ValueError(f"ppo.variants must be 0 under {self.protocol!r}; got {self.ppo.variants}")
+        if self.split != "test" and self.protocol == "metaworld":
+            raise ValueError(f"split must be 'test' under 'metaworld' (Meta-World's test goals); got {self.split!r}")
         if self.episodes and self.protocol == "metaworld":
             raise ValueError(f"episodes must be 0 under 'metaworld' (metaworld.adaptation_episodes sets them); got {self.episodes}")
 
     @property
     def protocol_settings(self) -> VariantsSettings | MetaWorldSettings:
         """The chosen protocol's settings."""
-        return VariantsSettings(self.variants, self.adapt_steps) if self.protocol == "variants" else self.metaworld
+        return VariantsSettings(self.variants, self.adapt_steps, self.split) if self.protocol == "variants" else self.metaworld
 
     @property
     def protocol_object(self) -> VariantsProtocol | MetaWorldProtocol:
@@ -314,14 +319,14 @@ def evaluate(config: EvalConfig, log: Log = _quiet) -> dict:
     log(f"loading the run in {config.run_dir} ({which})")
     run = runs.load_run(config.run_dir, config.checkpoint, impl=config.impl)
     task_set = run.task_set
-    families = tuple(task_set.test_families)
     plan = make_plan(config, run)
+    families = plan.families
     env = task_set.make_env(families, plan.per_family * plan.episodes)
     eval_env = task_set.make_env(families, plan.per_family)
     if plan.horizon > env.episode_length:
         raise ValueError(f"horizon {plan.horizon} exceeds the env's episode_length {env.episode_length}")
     log(f"{run.algorithm} run {run.dir}, task set {run.task_set_name}, iteration {run.iteration}; protocol "
-        f"{config.protocol}: {len(families)} test families x {plan.per_family} variants, {plan.updates} updates")
+        f"{config.protocol}: {len(families)} {config.split if config.protocol == 'variants' else 'test'} families x {plan.per_family} variants, {plan.updates} updates")
     maml_rng, ppo_rng = jax.random.split(jax.random.PRNGKey(config.seed + 1))
     result = {
         "complete": False,

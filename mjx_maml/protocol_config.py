@@ -12,13 +12,24 @@ from typing import ClassVar
 
 from mjx_maml.validation import check_finite_fields
 
+SPLITS = ("test", "train")  # a task set's splits the "variants" protocol draws from
+
 
 @dataclasses.dataclass(frozen=True)
 class VariantsSettings:
-    """N unseen test variants per family, K fresh-data adaptation updates."""
+    """N unseen test variants per family, K fresh-data adaptation updates.
+
+    Attributes:
+      variants: N, variants per family.
+      adapt_steps: K, fresh-data adaptation updates.
+      split: the task set's split the variants (and families) come from: "test" (meta-test, the
+        default) or "train" (the meta-training variants: what the meta-learner fits, against which
+        the test split's numbers show the generalisation gap).
+    """
 
     variants: int = 30
     adapt_steps: int = 5
+    split: str = "test"
 
     name: ClassVar[str] = "variants"
     summary: ClassVar[str] = "N unseen test variants per family, K fresh-data updates, Wilson / Student-t intervals over variants"
@@ -30,6 +41,8 @@ class VariantsSettings:
             raise ValueError(f"variants (N) must be a positive integer; got {self.variants!r}")
         if not isinstance(self.adapt_steps, int) or self.adapt_steps < 0:
             raise ValueError(f"adapt_steps (K) must be an integer >= 0; got {self.adapt_steps!r}")
+        if self.split not in SPLITS:
+            raise ValueError(f"split must be one of {', '.join(map(repr, SPLITS))}; got {self.split!r}")
 
     @property
     def updates(self) -> int:

@@ -7,8 +7,8 @@ and horizon 0: the protocol's defaults, which may be the run's own) and
 Each protocol extends its settings dataclass (`mjx_maml.protocol_config`: fields, validation, `updates`,
 `name`, `summary`, `intervals`), which the command line parses before JAX starts.
 
-- `VariantsProtocol` ("variants"): N test variants per family (`TaskSet.sample(rng, "test", N)`),
-  K updates. Success of a variant = success at any step of its deterministic episode; rates get
+- `VariantsProtocol` ("variants"): N test variants per family (`TaskSet.sample(rng, "test", N)`;
+  with `split="train"` the meta-training families' variants instead), K updates. Success of a variant = success at any step of its deterministic episode; rates get
   Wilson intervals over the N variants, returns Student-t intervals over them.
 - `MetaWorldProtocol` ("metaworld"): Meta-World's `metalearning_evaluation` (metaworld/evaluation.py,
   v3.1): the test classes' first `total_tasks_per_cls` (40) goals are dealt over `meta_batch_size`
@@ -39,8 +39,9 @@ Summary = dict[str, dict[str, stats.Estimate]]
 
 @dataclasses.dataclass(frozen=True)
 class Plan:
-    """What a protocol runs: N variants per family (tasks family-major), K updates of E x H steps."""
+    """What a protocol runs: N variants per family of `families` (tasks family-major), K updates of E x H steps."""
 
+    families: tuple[str, ...]
     tasks: Any
     per_family: int
     updates: int
@@ -63,9 +64,10 @@ class VariantsProtocol(VariantsSettings):
     """N unseen test variants per family, K fresh-data adaptation updates (settings: `VariantsSettings`)."""
 
     def plan(self, task_set: Any, seed: int, episodes: int, horizon: int, run_config: Any) -> Plan:
-        """`variants` test tasks per family; episodes and horizon default (0) to the run's."""
-        tasks = task_set.sample(jax.random.PRNGKey(seed), "test", self.variants)
-        return Plan(tasks, self.variants, self.adapt_steps, episodes or run_config.episodes_per_task,
+        """`variants` tasks per family of the `split`; episodes and horizon default (0) to the run's."""
+        tasks = task_set.sample(jax.random.PRNGKey(seed), self.split, self.variants)
+        families = task_set.train_families if self.split == "train" else task_set.test_families
+        return Plan(tuple(families), tasks, self.variants, self.adapt_steps, episodes or run_config.episodes_per_task,
                     horizon or run_config.horizon)
 
     def summarise(self, curve: Curve, step: int, families: tuple[str, ...]) -> Summary:
@@ -89,7 +91,7 @@ class MetaWorldProtocol(MetaWorldSettings):
         pool = task_set.test_tasks
         pool_size = jax.tree.leaves(pool)[0].shape[0] // len(families)
         index = metaworld_indices(np.random.default_rng(seed), len(families), self, pool_size)
-        return Plan(layout.pick_variants(pool, len(families), index), index.shape[1], self.adaptation_steps,
+        return Plan(families, layout.pick_variants(pool, len(families), index), index.shape[1], self.adaptation_steps,
                     self.adaptation_episodes, horizon or self.horizon)
 
     def summarise(self, curve: Curve, step: int, families: tuple[str, ...]) -> Summary:

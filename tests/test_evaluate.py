@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import re
@@ -117,6 +118,24 @@ def test_ppo_baseline_on_fewer_variants(run_dir, tmp_path):
     assert result["variants_per_family"] == 3 and result["ppo_variants_per_family"] == 2
     assert all(e["n"] == 2 for e in result["ppo"]["success"]["reach"])
     assert all(e["n"] == 3 for e in result["maml"]["success"]["reach"])
+
+
+def test_train_split_adapts_on_the_training_variants(run_dir, tmp_path):
+    """--split train plans the run's training families and their variants (drawn as training samples
+    them, not the test split's), and eval.json's rows are those families."""
+    import envs.task_sets
+
+    config = evaluate.EvalConfig(run_dir=run_dir, split="train", variants=2, adapt_steps=1, episodes=2, horizon=12,
+                                 baseline=False)
+    run = runs.load_run(run_dir)
+    plan = evaluate.make_plan(config, run)
+    assert plan.families == tuple(run.task_set.train_families)
+    expected = run.task_set.sample(jax.random.PRNGKey(config.seed), "train", 2)
+    assert jax.tree.all(jax.tree.map(lambda a, b: bool((a == b).all()), plan.tasks, expected))
+    test_plan = evaluate.make_plan(dataclasses.replace(config, split="test"), run)
+    assert not jax.tree.all(jax.tree.map(lambda a, b: bool((a == b).all()), plan.tasks, test_plan.tasks))
+    result = evaluate.evaluate(dataclasses.replace(config, out_dir=tmp_path / "eval"))
+    assert set(result["maml"]["success"]) == {*run.task_set.train_families, "all"}
 
 
 def test_metaworld_protocol(run_dir, tmp_path):
@@ -264,6 +283,7 @@ def run_main(argv, capsys) -> str:
         (["--ppo.clip", "1.5"], "ppo.clip must be in (0, 1); got 1.5"),
         (["--protocol", "metaworld", "--ppo.variants", "2"], "ppo.variants must be 0 under 'metaworld'; got 2"),
         (["--protocol", "metaworld", "--episodes", "4"], "episodes must be 0 under 'metaworld'"),
+        (["--protocol", "metaworld", "--split", "train"], "split must be 'test' under 'metaworld'"),
     ],
 )
 def test_bad_config_values_are_named(args, message, tmp_path, capsys):
