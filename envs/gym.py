@@ -15,7 +15,7 @@ The ids mirror Meta-World 3's (`Meta-World/MT1` with `env_name=...`, `Meta-World
 | `mjx_maml/MT1` (`env_name=`), `mjx_maml/MT1-<family>` | MT1's 50 variants | observable |
 | `mjx_maml/ML1-train` / `-test` (`env_name=`), `mjx_maml/ML1-train-<family>` / `-test-` | ML1's 50 train / test goals | hidden |
 | `mjx_maml/ML10-train` / `-test`, `mjx_maml/PAPER-train` / `-test` | that split's families (vector only) | hidden |
-| `mjx_maml/MT10` | MT10 (vector only; once all its families exist) | observable |
+| `mjx_maml/MT10` | MT10 (vector only) | observable |
 
 Keyword arguments (`gym.make_vec(id, num_envs, **kwargs)`): `seed` (the benchmark seed choosing the
 50 task vectors, as Meta-World's; default 0), `autoreset_mode` ("same_step", Meta-World's default, or

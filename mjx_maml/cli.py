@@ -24,13 +24,14 @@ META_WORLD_TASKS: tuple[str, ...] = (
     "reach-v3", "push-v3", "sweep-into-v3", "handle-pull-v3", "drawer-close-v3", "pick-place-v3", "door-open-v3",
     "drawer-open-v3", "button-press-v3", "window-open-v3", "sweep-v3", "coffee-push-v3", "button-press-topdown-v3",
     "lever-pull-v3", "door-close-v3", "peg-insert-side-v3", "basketball-v3", "shelf-place-v3",
+    "window-close-v3",
 )
 # `envs.task_sets.get` names, one line each (tests/test_faults.py checks them against the envs).
 TASK_SETS: dict[str, str] = {
     "ML1:<task>": "Meta-World ML1: one family, 50 train goals (seed) and 50 test goals (seed + 1), goal hidden",
     "MT1:<task>": "Meta-World MT1: one family, 50 goals, goal observable (tested on the train goals)",
     "ML10": "Meta-World ML10: 10 train families, 5 unseen test families, goal hidden",
-    "MT10": "Meta-World MT10: 10 families, goal observable (not available yet: window-close-v3 is not implemented)",
+    "MT10": "Meta-World MT10: 10 families, goal observable (tested on the train goals)",
     "PAPER": "the paper's: 10 train families; test push, handle-pull (new goals), drawer-close, sweep-into",
 }
 EXTENSIONS_NOTE = "more task sets and task families come from the modules named in --imports (e.g. tests.pointmass: test:pointmass)"

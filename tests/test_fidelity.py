@@ -44,6 +44,7 @@ POLICIES = {
     "basketball-v3": "SawyerBasketballV3Policy",
     "door-close-v3": "SawyerDoorCloseV3Policy",
     "shelf-place-v3": "SawyerShelfPlaceV3Policy",
+    "window-close-v3": "SawyerWindowCloseV3Policy",
 }
 
 
@@ -161,6 +162,24 @@ def test_ml10_task_vectors_equal_metaworld():
             assert (family[i] == registry.family_index(name)).all()
             np.testing.assert_allclose(rand_vec[i, :, :k], vectors[split][name], atol=1e-7, err_msg=f"{split}/{name}")
         assert not np.asarray(tasks.goal_observable).any()
+
+
+def test_mt10_task_vectors_equal_metaworld():
+    """MT10(seed=42): the 10 families in Meta-World's order and each family's 50 task vectors, goal observable."""
+    seed = 42
+    with np.load(DATA / "tasksets.npz") as sets:
+        recorded = [str(n) for n in sets["MT10/train_env_names"]]
+        vectors = {name: sets[f"MT10/seed{seed}/train/{name}"] for name in recorded}
+    task_set = task_sets.get("MT10", seed)
+    assert list(task_set.families("train")) == list(task_set.families("test")) == recorded
+    tasks = task_set.tasks("train")
+    rand_vec = np.asarray(tasks.rand_vec).reshape(len(recorded), task_sets.N_GOALS, -1)
+    family = np.asarray(tasks.family).reshape(len(recorded), task_sets.N_GOALS)
+    for i, name in enumerate(recorded):
+        k = len(registry.family_class(name).rand_low)
+        assert (family[i] == registry.family_index(name)).all()
+        np.testing.assert_allclose(rand_vec[i, :, :k], vectors[name], atol=1e-7, err_msg=name)
+    assert np.asarray(tasks.goal_observable).all()
 
 
 def test_drawer_close_push_on_matches_recorded_metaworld():

@@ -23,4 +23,5 @@ from envs.tasks import (  # noqa: F401  (registration order = envs.TASK_NAMES)
     peg_insert_side,
     basketball,
     shelf_place,
+    window_close,
 )
