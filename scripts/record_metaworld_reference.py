@@ -74,6 +74,10 @@ noise = ``np.random.default_rng([0, crc32(task), e]).normal(0, 0.1, (500, 4))`` 
 same noise can be fed to ours), goal observable, success at any step of 500; success rate,
 first-success steps, task vectors and each episode's sum |noise| (to check the noise is the same).
 
+With ``--merge`` the three shared files (``tasksets.npz``, ``scripted_success.json``, ``settle.json``)
+keep the entries of the tasks not given and replace those of the tasks given (``tasksets.npz``'s ML10 and
+MT10 entries are recorded again each time); without it they are rewritten for exactly ``--tasks``.
+
 ``settle.json``: the robot state right after ``reset()`` (arm joints right_j0..6 and
 finger slides r_close/l_close by joint name, their qvel, hand xpos, tcp, mocap) for
 the first 5 MT1(seed=0) tasks, with the max deviation across those tasks.
@@ -129,6 +133,10 @@ ALL_TASKS = [
     "basketball-v3",
     "door-close-v3",
     "shelf-place-v3",
+    "button-press-wall-v3",
+    "button-press-topdown-wall-v3",
+    "reach-wall-v3",
+    "push-wall-v3",
 ]
 
 MAX_PATH = 500
@@ -492,10 +500,25 @@ def record_task(name, out_dir, n_episodes, n_steps, seed, p_random):
             "stored_success": bool(steps["success"].max() > 0)}
 
 
-def record_tasksets(names, out_dir):
+def _previous(path, merge):
+    """With --merge, what a shared file already holds (its npz arrays or JSON), else None."""
+    if not merge or not os.path.exists(path):
+        return None
+    if path.endswith(".npz"):
+        with np.load(path) as data:
+            return dict(data)
+    with open(path) as f:
+        return json.load(f)
+
+
+def record_tasksets(names, out_dir, merge=False):
     t0 = time.time()
     arrays: dict[str, np.ndarray] = {}
     checks = {}
+    previous = _previous(os.path.join(out_dir, "tasksets.npz"), merge)
+    if previous is not None:  # keep the other tasks' vectors and checks; ML10/MT10 are recorded again
+        checks.update(json.loads(str(previous.pop("meta")))["checks"])
+        arrays.update(previous)
     for name in names:
         for s in (0, 42):
             ml1 = metaworld.ML1(name, seed=s)
@@ -567,7 +590,7 @@ def expert_first_success(env, policy, obs, noise=None) -> int:
     return -1
 
 
-def scripted_success(names, out_dir, n_tasks=20, task_seed=0, path_name="scripted_success.json"):
+def scripted_success(names, out_dir, n_tasks=20, task_seed=0, path_name="scripted_success.json", merge=False):
     t0 = time.time()
     result = {
         "meta": {
@@ -603,12 +626,15 @@ def scripted_success(names, out_dir, n_tasks=20, task_seed=0, path_name="scripte
               f"mean step {result['tasks'][name]['mean_first_success_step']} "
               f"({time.time() - t0:.0f}s)", flush=True)
     path = os.path.join(out_dir, path_name)
+    previous = _previous(path, merge)
+    if previous is not None:
+        result["tasks"] = {**previous["tasks"], **result["tasks"]}
     with open(path, "w") as f:
         json.dump(result, f, indent=1, sort_keys=True)
     return result
 
 
-def settle(names, out_dir, n_tasks=5):
+def settle(names, out_dir, n_tasks=5, merge=False):
     result = {
         "meta": {
             "versions": versions(),
@@ -660,6 +686,9 @@ def settle(names, out_dir, n_tasks=5):
         print(f"[settle] {name}: hand {np.round(recs[0]['hand_pos'], 4).tolist()} "
               f"max dev arm_qpos {dev['arm_qpos']:.2e}", flush=True)
     path = os.path.join(out_dir, "settle.json")
+    previous = _previous(path, merge)
+    if previous is not None:
+        result["tasks"] = {**previous["tasks"], **result["tasks"]}
     with open(path, "w") as f:
         json.dump(result, f, indent=1, sort_keys=True)
 
@@ -787,6 +816,9 @@ def main(argv=None):
     p.add_argument("--only", nargs="+",
                    choices=["trajectories", "tasksets", "scripted", "settle", "push_on", "noisy_expert"],
                    default=["trajectories", "tasksets", "scripted", "settle", "push_on"])
+    p.add_argument("--merge", action="store_true",
+                   help="keep the other tasks' entries of the shared files (tasksets.npz, scripted_success.json, "
+                        "settle.json) instead of rewriting them for exactly --tasks")
     args = p.parse_args(argv)
     for t in args.tasks:
         if t not in ENV_POLICY_MAP:
@@ -798,11 +830,11 @@ def main(argv=None):
             summary[name] = record_task(name, args.out, args.episodes, args.steps,
                                         args.seed, args.p_random)
     if "tasksets" in args.only:
-        record_tasksets(args.tasks, args.out)
+        record_tasksets(args.tasks, args.out, args.merge)
     if "scripted" in args.only:
-        scripted_success(args.tasks, args.out, n_tasks=args.scripted_episodes)
+        scripted_success(args.tasks, args.out, n_tasks=args.scripted_episodes, merge=args.merge)
     if "settle" in args.only:
-        settle(args.tasks, args.out)
+        settle(args.tasks, args.out, merge=args.merge)
     if "push_on" in args.only and "drawer-close-v3" in args.tasks:
         record_push_on(args.out, args.seed)
     if "noisy_expert" in args.only:
