@@ -45,6 +45,10 @@ POLICIES = {
     "door-close-v3": "SawyerDoorCloseV3Policy",
     "shelf-place-v3": "SawyerShelfPlaceV3Policy",
     "window-close-v3": "SawyerWindowCloseV3Policy",
+    "button-press-wall-v3": "SawyerButtonPressWallV3Policy",
+    "button-press-topdown-wall-v3": "SawyerButtonPressTopdownWallV3Policy",
+    "reach-wall-v3": "SawyerReachWallV3Policy",
+    "push-wall-v3": "SawyerPushWallV3Policy",
 }
 
 

@@ -1,4 +1,11 @@
-"""The spring-loaded button in its box that button-press and button-press-topdown share (docs/metaworld.md §2.7, §2.17)."""
+"""The spring-loaded button in its box that the button-press families share (docs/metaworld.md §2.7, §2.17;
+docs/tasks.md for the -wall variants): its MJCF, sites, and the bases that place and observe it."""
+
+import jax.numpy as jnp
+import numpy as np
+
+from envs import scene
+from envs.sawyer import SawyerEnv
 
 BUTTON_START = (0.0, -0.1935, 0.0)  # site `buttonStart` on `box`
 HOLE = (0.0, -0.1, 0.0)  # site `hole` on `box`
@@ -26,3 +33,64 @@ BUTTON_BODY = """
         </body>
       </body>
 """
+
+
+def _rotate(quat, v):
+    w, x, y, z = quat / np.linalg.norm(quat)
+    mat = np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ])
+    return mat @ np.asarray(v)
+
+
+TOPDOWN_QUAT = (0.707388, -0.706825, 0.0, 0.0)  # Meta-World's euler="-1.57 0 0": the button faces up
+TOPDOWN_HOLE_OFFSET = _rotate(np.array(TOPDOWN_QUAT), HOLE)  # world offset of site `hole` from the box, ~(0, 0, 0.1)
+TOPDOWN_START_OFFSET = _rotate(np.array(TOPDOWN_QUAT), BUTTON_START)
+
+
+class ButtonEnv(SawyerEnv):
+    """The button facing the robot (button-press, button-press-wall): box placed at the task vector, q <- 0.
+
+    `extra_bodies` (MJCF) adds static bodies to the scene (a wall), `extra_pairs` their contact pairs.
+    """
+
+    extra_bodies = ""
+    extra_pairs: tuple[tuple[str, str], ...] = ()
+
+    def scene_spec(self):
+        bodies = f'<body name="box" pos="0 0.9 0.12">{BUTTON_BODY}</body>{self.extra_bodies}'
+        return scene.SceneSpec(name=self.name, bodies=bodies, pairs=scene.finger_pairs("button_cap") + self.extra_pairs)
+
+    def layout(self, rand_vec, settled_qpos):
+        qpos = settled_qpos.at[self.qpos_address("btnbox_joint")].set(0.0)  # the slide: q < 0 pushes in
+        episode = {"target_pos": rand_vec + jnp.array(HOLE), "obj_init_pos": rand_vec}
+        return qpos, {"box": rand_vec}, episode
+
+    def object_pose(self, data):
+        body = self.mj_model.body("button").id
+        return data.xpos[body] + jnp.array([0.0, -0.193, 0.0]), data.xquat[body]
+
+
+class ButtonTopdownEnv(SawyerEnv):
+    """The button facing up (button-press-topdown(-wall)): box placed at the task vector, q as the settle left it.
+
+    `extra_bodies` (MJCF) adds static bodies to the scene (a wall).
+    """
+
+    extra_bodies = ""
+
+    def scene_spec(self):
+        quat = " ".join(str(v) for v in TOPDOWN_QUAT)
+        bodies = f'<body name="box" pos="0 0.85 0.12" quat="{quat}">{BUTTON_BODY}</body>{self.extra_bodies}'
+        return scene.SceneSpec(name=self.name, bodies=bodies, pairs=scene.finger_pairs("button_cap"))
+
+    def layout(self, rand_vec, settled_qpos):
+        # Meta-World leaves the button where the settle left it (pushed by its spring ~0.5 mm into the limit).
+        episode = {"target_pos": rand_vec + jnp.asarray(TOPDOWN_HOLE_OFFSET, jnp.float32), "obj_init_pos": rand_vec}
+        return settled_qpos, {"box": rand_vec}, episode
+
+    def object_pose(self, data):
+        body = self.mj_model.body("button").id
+        return data.xpos[body] + jnp.array([0.0, 0.0, 0.193]), data.xquat[body]

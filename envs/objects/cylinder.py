@@ -1,4 +1,4 @@
-"""The free cylinder that reach, push and pick-place share (docs/metaworld.md §2.1-2.3): its MJCF and observation."""
+"""The free cylinder that reach, push and pick-place (and their -wall variants) share (docs/metaworld.md §2.1-2.3): its MJCF and observation."""
 
 from envs import scene
 from envs.sawyer import SawyerEnv
@@ -26,13 +26,34 @@ CYLINDER_BODY = """
 CYLINDER_PAIRS = (("table_top", "objGeom"),) + scene.finger_pairs("objSide")
 
 
+# reach-wall's distractor: a flatter cylinder (r 3 cm, half-height 1.5 cm), same mass and inertia. Under
+# the scripted policy only the table touches it in Meta-World (measured), so it has no finger geom.
+FLAT_CYLINDER_BODY = """
+    <body name="obj" pos="0 0.6 0.02">
+      <freejoint name="objjoint"/>
+      <inertial pos="0 0 0" mass="0.75" diaginertia="8.80012e-04 8.80012e-04 8.80012e-04"/>
+      <geom name="objGeom" type="cylinder" size="0.03 0.015" rgba="1 0 0 1" contype="0" conaffinity="0"
+            friction="1 0.1 0.002" solref="0.01 1" solimp="0.99 0.99 0.01"/>
+    </body>
+"""
+FLAT_CYLINDER_PAIRS = (("table_top", "objGeom"),)
+
+
 class CylinderEnv(SawyerEnv):
-    """Scene and observed object of the cylinder tasks: the `obj` body origin and objGeom's scipy quat."""
+    """Scene and observed object of the cylinder tasks: the `obj` body origin and objGeom's scipy quat.
+
+    `extra_bodies` (MJCF) adds static bodies (push-wall's wall); `cylinder_body` / `cylinder_pairs` pick the
+    cylinder (reach-wall's is FLAT_CYLINDER_BODY).
+    """
 
     min_object_goal_xy = 0.15  # Meta-World redraws while the object and goal are within 15 cm (xy)
+    extra_bodies = ""
+    cylinder_body = CYLINDER_BODY
+    cylinder_pairs = CYLINDER_PAIRS
 
     def scene_spec(self):
-        return scene.SceneSpec(name=self.name, bodies=CYLINDER_BODY, pairs=CYLINDER_PAIRS, assets=CYLINDER_ASSETS, cone="elliptic", condim=4)
+        return scene.SceneSpec(name=self.name, bodies=self.cylinder_body + self.extra_bodies, pairs=self.cylinder_pairs,
+                               assets=CYLINDER_ASSETS, cone="elliptic", condim=4)
 
     def object_pose(self, data):
         return self.body_and_geom_pose(data, "obj", "objGeom")

@@ -24,4 +24,8 @@ from envs.tasks import (  # noqa: F401  (registration order = envs.TASK_NAMES)
     basketball,
     shelf_place,
     window_close,
+    button_press_wall,
+    button_press_topdown_wall,
+    reach_wall,
+    push_wall,
 )

@@ -2,33 +2,19 @@
 
 import jax.numpy as jnp
 
-from envs import rewards, scene
-from envs.objects.button import BUTTON_BODY, BUTTON_START, HOLE
-from envs.sawyer import SawyerEnv
+from envs import rewards
+from envs.objects.button import BUTTON_START, HOLE, ButtonEnv
 from envs.registry import register
 
 
 @register
-class ButtonPressV3(SawyerEnv):
+class ButtonPressV3(ButtonEnv):
     name = "button-press-v3"
     rand_low = (-0.1, 0.85, 0.115)
     rand_high = (0.1, 0.9, 0.115)
     goal_low = (-0.5, 0.40, 0.05)  # Meta-World's goal_space is the hand box
     goal_high = (0.5, 1.0, 0.5)
     hand_init_pos = (0.0, 0.4, 0.2)
-
-    def scene_spec(self):
-        bodies = f'<body name="box" pos="0 0.9 0.12">{BUTTON_BODY}</body>'
-        return scene.SceneSpec(name=self.name, bodies=bodies, pairs=scene.finger_pairs("button_cap"))
-
-    def layout(self, rand_vec, settled_qpos):
-        qpos = settled_qpos.at[self.qpos_address("btnbox_joint")].set(0.0)  # the slide: q < 0 pushes in
-        episode = {"target_pos": rand_vec + jnp.array(HOLE), "obj_init_pos": rand_vec}
-        return qpos, {"box": rand_vec}, episode
-
-    def object_pose(self, data):
-        body = self.mj_model.body("button").id
-        return data.xpos[body] + jnp.array([0.0, -0.193, 0.0]), data.xquat[body]
 
     def reward(self, obs, action, live, episode):
         obj, tcp, target = obs[4:7], live["tcp"], episode["target_pos"]

@@ -1,0 +1,32 @@
+"""The static brick walls of the -wall families (docs/tasks.md): one box each, placed where Meta-World's MJCF puts it.
+
+Meta-World's walls collide with everything. Under the scripted policies (measured in the real env, 20
+episodes each) only button-press-wall's fingers touch theirs (1 episode of 20, where the expert lands
+on the wall's top and fails): that family pairs the fingers with it. Elsewhere nothing touches the wall
+(push-wall: the hand mesh on 1 step of 20 episodes), so it is visual there: a policy that goes through
+it is not stopped, as it would be in Meta-World. The geom is named `wall` and carries Meta-World's
+`wall_col` contact parameters, so a task can pair it (`("hand_box", "wall")`, `scene.finger_pairs("wall")`).
+"""
+
+_WALL_COL = 'friction="1 0.005 0.0001" solref="0.01 1" solimp="0.99 0.99 0.01"'
+
+
+def wall_body(pos, half_size, geom_z):
+    """MJCF of body `wall` at `pos` (3,) holding box geom `wall` of `half_size` (3,) at local z `geom_z`."""
+    fmt = lambda v: " ".join(f"{x:g}" for x in v)  # noqa: E731
+    return f"""
+    <body name="wall" pos="{fmt(pos)}">
+      <geom name="wall" type="box" pos="0 0 {geom_z:g}" size="{fmt(half_size)}" rgba="0.6 0.3 0.25 1"
+            contype="0" conaffinity="0" {_WALL_COL}/>
+    </body>
+"""
+
+
+# wall.xml (button-press-wall, button-press-topdown-wall): a 20 x 2 x 15 cm wall standing on the table.
+def button_wall(y):
+    """The button families' wall, centred at (0.1, y) (button-press-wall: y 0.6; -topdown-wall: 0.7)."""
+    return wall_body((0.1, y, 0.0), (0.1, 0.01, 0.075), 0.075)
+
+
+# reach-wall / push-wall: a 24 x 2 x 12 cm wall centred at (0.1, 0.75, 0.06).
+BLOCK_WALL = wall_body((0.1, 0.75, 0.06), (0.12, 0.01, 0.06), 0.0)
