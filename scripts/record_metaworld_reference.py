@@ -137,6 +137,13 @@ ALL_TASKS = [
     "button-press-topdown-wall-v3",
     "reach-wall-v3",
     "push-wall-v3",
+    "handle-press-side-v3",
+    "handle-pull-side-v3",
+    "door-lock-v3",
+    "door-unlock-v3",
+    "plate-slide-side-v3",
+    "plate-slide-back-v3",
+    "plate-slide-back-side-v3",
 ]
 
 MAX_PATH = 500

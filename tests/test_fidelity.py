@@ -49,6 +49,10 @@ POLICIES = {
     "button-press-topdown-wall-v3": "SawyerButtonPressTopdownWallV3Policy",
     "reach-wall-v3": "SawyerReachWallV3Policy",
     "push-wall-v3": "SawyerPushWallV3Policy",
+    "handle-press-v3": "SawyerHandlePressV3Policy",
+    "handle-press-side-v3": "SawyerHandlePressSideV3Policy",
+    "handle-pull-side-v3": "SawyerHandlePullSideV3Policy",
+    "push-back-v3": "SawyerPushBackV3Policy",
 }
 
 

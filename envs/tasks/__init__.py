@@ -28,4 +28,8 @@ from envs.tasks import (  # noqa: F401  (registration order = envs.TASK_NAMES)
     button_press_topdown_wall,
     reach_wall,
     push_wall,
+    handle_press,
+    handle_press_side,
+    handle_pull_side,
+    push_back,
 )

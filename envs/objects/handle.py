@@ -1,0 +1,108 @@
+"""The handle on its housing that the handle families share (docs/metaworld.md §2.13-2.14; docs/tasks.md for the
+-side variants): its MJCF, contact pairs and the base that finds its sites' offsets from the housing."""
+
+import functools
+
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+
+from envs import rewards, scene
+from envs.sawyer import SawyerEnv
+
+# The housing (`box` -> `hdlprs`) is a fixture placed per task (its `body_pos`); the handle slides on it. The
+# grip cylinder (r 2.2 cm, half-length 7 cm along x) is a capsule of the same radius and straight length
+# for the fingers (MJX has no box-cylinder collision); the housing's hulls are visual (out of reach of
+# the fingers in front of and below the handle). Measured in Meta-World under the scripted policies of
+# handle-press, handle-press-side and handle-pull-side: the only contacts are claws/pads against the
+# lever box and the grip.
+# Meta-World's `hdlprs_col` class: friction 1/0.005/0.0001, solref (0.01, 1), solimp (0.99, 0.99, 0.01).
+_COL = 'friction="1 0.005 0.0001" solref="0.01 1" solimp="0.99 0.99 0.01"'
+_HANDLE_BODY = f"""
+      <geom type="box" pos="0 0.006 0.104" size="0.06 0.09 0.1" rgba="0.3 0.3 0.3 1" contype="0" conaffinity="0"/>
+      <site name="goalPress" pos="0 -0.216 0.075" size="0.005"/>
+      <site name="goalPull" pos="0 -0.216 0.172" size="0.005"/>
+      <body name="hdlprs">
+        <body name="handle_link" pos="0 -0.05 0.15">
+          <inertial pos="0 -0.1235 0" quat="0.499834 0.499834 -0.500166 0.500166" mass="0.002"
+                    diaginertia="7.58316651e-06 5.76983349e-06 2.136e-06"/>
+          <joint name="handle_slide" type="slide" axis="0 0 1" range="-0.1 0" damping="30" armature="0.001"/>
+          <geom name="handle_lever" type="box" pos="0 -0.081 0" size="0.032 0.075 0.011" rgba="0.1 0.1 0.1 1"
+                contype="0" conaffinity="0" {_COL}/>
+          <geom name="handle_grip" type="capsule" pos="0 -0.166 0" quat="0.707107 0 0.707107 0" size="0.022 0.07"
+                rgba="0.8 0.1 0.1 1" contype="0" conaffinity="0" {_COL}/>
+          <site name="handleStart" pos="0 -0.166 0.022" size="0.005"/>
+          <site name="handleRight" pos="0.05 -0.166 0.014" size="0.005"/>
+          <site name="handleCenter" pos="0 -0.12 0" size="0.01"/>
+        </body>
+      </body>
+"""
+HANDLE_BODIES = f'<body name="box" pos="0 0.88 0">{_HANDLE_BODY}</body>'  # sawyer_handle_press.xml
+# sawyer_handle_press_sideways.xml: the housing turned 1.57 rad about z, the handle pointing along +x.
+SIDEWAYS_HANDLE_BODIES = f'<body name="box" pos="-0.4 0.6 0" euler="0 0 1.57">{_HANDLE_BODY}</body>'
+HANDLE_PAIRS = scene.finger_pairs("handle_lever", "handle_grip")
+
+
+class HandleEnv(SawyerEnv):
+    """Scene of the handle families (`sideways` picks the turned housing) and their sites' offsets."""
+
+    sideways = False
+    cone, condim = "pyramidal", 3
+
+    def scene_spec(self):
+        bodies = SIDEWAYS_HANDLE_BODIES if self.sideways else HANDLE_BODIES
+        return scene.SceneSpec(name=self.name, bodies=bodies, pairs=HANDLE_PAIRS, cone=self.cone, condim=self.condim)
+
+    @functools.lru_cache(maxsize=None)
+    def _site_offset(self, site: str, q: float) -> np.ndarray:
+        data = mujoco.MjData(self.mj_model)
+        data.qpos[self.qpos_address("handle_slide")] = q
+        mujoco.mj_kinematics(self.mj_model, data)
+        return data.site(site).xpos - data.body("box").xpos
+
+    def site_offset(self, site: str, q: float) -> jnp.ndarray:
+        """(3,) world offset of `site` from the housing's origin with the handle at q (host constant)."""
+        return jnp.asarray(self._site_offset(site, float(q)), jnp.float32)
+
+
+PRESS_START_Q = -0.001  # handle-press(-side)'s reset: the handle just below its top
+PRESS_TARGET_RADIUS = 0.02
+PRESS_HANDLE_RADIUS = 0.02
+
+
+class HandlePressEnv(HandleEnv):
+    """handle-press and handle-press-side: push the handle down until site handleStart is within 2 cm (z) of goalPress.
+
+    Reset: housing <- the task vector; q <- -0.001 (with a forward pass); target = goalPress;
+    `_handle_init_pos` = handleStart then. Observed: handleStart, zero quaternion.
+    """
+
+    def layout(self, rand_vec, settled_qpos):
+        qpos = settled_qpos.at[self.qpos_address("handle_slide")].set(PRESS_START_Q)
+        episode = {
+            "target_pos": rand_vec + self.site_offset("goalPress", PRESS_START_Q),
+            "obj_init_pos": rand_vec,  # the housing (Meta-World's obj_init_pos)
+            "_handle_init_pos": rand_vec + self.site_offset("handleStart", PRESS_START_Q),  # Meta-World's name
+        }
+        return qpos, {"box": rand_vec}, episode
+
+    def object_pose(self, data):
+        return data.site_xpos[self.mj_model.site("handleStart").id], jnp.zeros(4)
+
+    reference_episode_keys = ("_handle_init_pos",)
+
+    def reward(self, obs, action, live, episode):
+        obj, tcp, target = obs[4:7], live["tcp"], episode["target_pos"]
+        handle_init = episode["_handle_init_pos"]
+        target_to_obj = jnp.abs(obj[2] - target[2])
+        in_place = rewards.tolerance(
+            target_to_obj, (0.0, PRESS_TARGET_RADIUS), jnp.abs(jnp.abs(handle_init[2] - target[2]) - PRESS_TARGET_RADIUS)
+        )
+        reach = rewards.tolerance(
+            jnp.linalg.norm(obj - tcp),
+            (0.0, PRESS_HANDLE_RADIUS),
+            jnp.abs(jnp.linalg.norm(handle_init - episode["init_tcp"]) - PRESS_HANDLE_RADIUS),
+        )
+        pressed = target_to_obj <= PRESS_TARGET_RADIUS
+        reward = jnp.where(pressed, 10.0, 10.0 * rewards.hamacher_product(reach, in_place))
+        return reward, pressed.astype(jnp.float32)
