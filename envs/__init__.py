@@ -28,7 +28,7 @@ from envs.render import render
 from envs import tasks  # noqa: F401  (registers the built-in families, in TASK_NAMES order)
 from envs.task_sets import register_task_set
 
-# The 27 built-in Meta-World families, bound at import; `task_names()` also lists families registered later.
+# The 31 built-in Meta-World families, bound at import; `task_names()` also lists families registered later.
 TASK_NAMES: tuple[str, ...] = task_names()
 
 __all__ = [

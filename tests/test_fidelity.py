@@ -53,6 +53,10 @@ POLICIES = {
     "handle-press-side-v3": "SawyerHandlePressSideV3Policy",
     "handle-pull-side-v3": "SawyerHandlePullSideV3Policy",
     "push-back-v3": "SawyerPushBackV3Policy",
+    "plate-slide-v3": "SawyerPlateSlideV3Policy",
+    "plate-slide-side-v3": "SawyerPlateSlideSideV3Policy",
+    "plate-slide-back-v3": "SawyerPlateSlideBackV3Policy",
+    "plate-slide-back-side-v3": "SawyerPlateSlideBackSideV3Policy",
 }
 
 

@@ -32,4 +32,8 @@ from envs.tasks import (  # noqa: F401  (registration order = envs.TASK_NAMES)
     handle_press_side,
     handle_pull_side,
     push_back,
+    plate_slide,
+    plate_slide_side,
+    plate_slide_back,
+    plate_slide_back_side,
 )
