@@ -76,15 +76,16 @@ class ButtonEnv(SawyerEnv):
 class ButtonTopdownEnv(SawyerEnv):
     """The button facing up (button-press-topdown(-wall)): box placed at the task vector, q as the settle left it.
 
-    `extra_bodies` (MJCF) adds static bodies to the scene (a wall).
+    `extra_bodies` (MJCF) adds static bodies to the scene (a wall), `extra_pairs` their contact pairs.
     """
 
     extra_bodies = ""
+    extra_pairs: tuple[tuple[str, str], ...] = ()
 
     def scene_spec(self):
         quat = " ".join(str(v) for v in TOPDOWN_QUAT)
         bodies = f'<body name="box" pos="0 0.85 0.12" quat="{quat}">{BUTTON_BODY}</body>{self.extra_bodies}'
-        return scene.SceneSpec(name=self.name, bodies=bodies, pairs=scene.finger_pairs("button_cap"))
+        return scene.SceneSpec(name=self.name, bodies=bodies, pairs=scene.finger_pairs("button_cap") + self.extra_pairs)
 
     def layout(self, rand_vec, settled_qpos):
         # Meta-World leaves the button where the settle left it (pushed by its spring ~0.5 mm into the limit).

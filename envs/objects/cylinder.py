@@ -42,17 +42,19 @@ FLAT_CYLINDER_PAIRS = (("table_top", "objGeom"),)
 class CylinderEnv(SawyerEnv):
     """Scene and observed object of the cylinder tasks: the `obj` body origin and objGeom's scipy quat.
 
-    `extra_bodies` (MJCF) adds static bodies (push-wall's wall); `cylinder_body` / `cylinder_pairs` pick the
-    cylinder (reach-wall's is FLAT_CYLINDER_BODY).
+    `extra_bodies` (MJCF) adds static bodies (push-wall's wall), `extra_pairs` their contact pairs;
+    `cylinder_body` / `cylinder_pairs` pick the cylinder (reach-wall's is FLAT_CYLINDER_BODY).
     """
 
     min_object_goal_xy = 0.15  # Meta-World redraws while the object and goal are within 15 cm (xy)
     extra_bodies = ""
     cylinder_body = CYLINDER_BODY
     cylinder_pairs = CYLINDER_PAIRS
+    extra_pairs: tuple[tuple[str, str], ...] = ()
 
     def scene_spec(self):
-        return scene.SceneSpec(name=self.name, bodies=self.cylinder_body + self.extra_bodies, pairs=self.cylinder_pairs,
+        return scene.SceneSpec(name=self.name, bodies=self.cylinder_body + self.extra_bodies,
+                               pairs=self.cylinder_pairs + self.extra_pairs,
                                assets=CYLINDER_ASSETS, cone="elliptic", condim=4)
 
     def object_pose(self, data):

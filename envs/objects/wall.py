@@ -2,12 +2,16 @@
 
 Meta-World's walls collide with everything. Under the scripted policies (measured in the real env, 20
 episodes each) only button-press-wall's fingers touch theirs (1 episode of 20, where the expert lands
-on the wall's top and fails): that family pairs the fingers with it. Elsewhere nothing touches the wall
-(push-wall: the hand mesh on 1 step of 20 episodes), so it is visual there: a policy that goes through
-it is not stopped, as it would be in Meta-World. The geom is named `wall` and carries Meta-World's
-`wall_col` contact parameters, so a task can pair it (`("hand_box", "wall")`, `scene.finger_pairs("wall")`).
+on the wall's top and fails; push-wall: the hand mesh on 1 step of 20 episodes), but a learned policy
+heads straight for the goal behind the wall, which is what the wall is there to stop: every -wall
+family pairs the gripper with it (`WALL_PAIRS`: the hand box and both fingers; push-wall also its
+cylinder), at a cost of about a third of the step rate (docs/tasks.md). The geom is named `wall` and
+carries Meta-World's `wall_col` contact parameters.
 """
 
+from envs import scene
+
+WALL_PAIRS = (("hand_box", "wall"),) + scene.finger_pairs("wall")  # the gripper against the wall
 _WALL_COL = 'friction="1 0.005 0.0001" solref="0.01 1" solimp="0.99 0.99 0.01"'
 
 

@@ -4,7 +4,7 @@ import jax.numpy as jnp
 
 from envs import rewards
 from envs.objects.button import TOPDOWN_HOLE_OFFSET, TOPDOWN_START_OFFSET, ButtonTopdownEnv
-from envs.objects.wall import button_wall
+from envs.objects.wall import WALL_PAIRS, button_wall
 from envs.registry import register
 
 
@@ -17,6 +17,7 @@ class ButtonPressTopdownWallV3(ButtonTopdownEnv):
     goal_high = (0.5, 1.0, 0.5)
     hand_init_pos = (0.0, 0.4, 0.2)
     extra_bodies = button_wall(0.7)
+    extra_pairs = WALL_PAIRS
 
     def reward(self, obs, action, live, episode):
         obj, tcp, target = obs[4:7], live["tcp"], episode["target_pos"]

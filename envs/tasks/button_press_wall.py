@@ -2,9 +2,9 @@
 
 import jax.numpy as jnp
 
-from envs import rewards, scene
+from envs import rewards
 from envs.objects.button import BUTTON_START, HOLE, ButtonEnv
-from envs.objects.wall import button_wall
+from envs.objects.wall import WALL_PAIRS, button_wall
 from envs.registry import register
 
 
@@ -19,7 +19,7 @@ class ButtonPressWallV3(ButtonEnv):
     extra_bodies = button_wall(0.6)
     # Meta-World's expert lands the fingers on the wall's top when the button is near (task 5 of MT1 seed 0,
     # the box at y 0.85: its one failure of 20, the claw and pad on the wall for ~500 steps).
-    extra_pairs = scene.finger_pairs("wall")
+    extra_pairs = WALL_PAIRS
 
     def reward(self, obs, action, live, episode):
         obj, tcp, target = obs[4:7], live["tcp"], episode["target_pos"]

@@ -4,7 +4,7 @@ import jax.numpy as jnp
 
 from envs import rewards
 from envs.objects.cylinder import CylinderEnv
-from envs.objects.wall import BLOCK_WALL
+from envs.objects.wall import BLOCK_WALL, WALL_PAIRS
 from envs.registry import register
 
 TARGET_RADIUS = 0.05
@@ -19,6 +19,7 @@ class PushWallV3(CylinderEnv):
     goal_low = (-0.05, 0.85, 0.01)
     goal_high = (0.05, 0.9, 0.02)
     extra_bodies = BLOCK_WALL
+    extra_pairs = WALL_PAIRS + (("objSide", "wall"),)  # the cylinder (its capsule side) too
 
     def layout(self, rand_vec, settled_qpos):
         cylinder = self.qpos_address("objjoint")

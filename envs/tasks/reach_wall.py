@@ -4,7 +4,7 @@ import jax.numpy as jnp
 
 from envs import rewards
 from envs.objects.cylinder import FLAT_CYLINDER_BODY, FLAT_CYLINDER_PAIRS, CylinderEnv
-from envs.objects.wall import BLOCK_WALL
+from envs.objects.wall import BLOCK_WALL, WALL_PAIRS
 from envs.registry import register
 
 
@@ -18,6 +18,7 @@ class ReachWallV3(CylinderEnv):
     cylinder_body = FLAT_CYLINDER_BODY
     cylinder_pairs = FLAT_CYLINDER_PAIRS
     extra_bodies = BLOCK_WALL
+    extra_pairs = WALL_PAIRS
 
     def layout(self, rand_vec, settled_qpos):
         obj = rand_vec[0:3]
