@@ -132,6 +132,9 @@ class TrainConfig:
                 raise ValueError(f"{name} must be a positive integer; got {value!r}")
         if self.time_budget < 0:
             raise ValueError(f"time_budget must be >= 0 seconds (0: none); got {self.time_budget}")
+        if self.time_budget and self.num_processes > 1:  # each process would time itself: they could stop apart
+            raise ValueError(f"time_budget works in single-process runs only; got {self.time_budget:g} s with "
+                             f"num_processes {self.num_processes}")
         if self.cpu_devices < 0:
             raise ValueError(f"cpu_devices must be >= 0 (0: one per core that divides meta_batch_size); got {self.cpu_devices}")
         if self.devices < 0:

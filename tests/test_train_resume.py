@@ -105,3 +105,10 @@ def test_time_budget_must_not_be_negative():
     )
     assert run.returncode == 2
     assert "time_budget must be >= 0 seconds (0: none); got -5.0" in run.stderr.decode()
+    multi = subprocess.run(
+        [sys.executable, "-m", "mjx_maml.train", "--time-budget", "60", "--num-processes", "2",
+         "--coordinator-address", "localhost:1234"], cwd=REPO, capture_output=True, timeout=60,
+        env={**os.environ, "PYTHONPATH": str(REPO), "COLUMNS": "200"},
+    )
+    assert multi.returncode == 2
+    assert "time_budget works in single-process runs only; got 60 s with num_processes 2" in multi.stderr.decode()
