@@ -312,6 +312,7 @@ def evaluate(config: EvalConfig, log: Log = _quiet) -> dict:
     runs.read_config(config.run_dir)
     out_dir = prepare_output_dir(config.output_dir)
     cli.import_envs()
+    import envs.task_sets
     import jax
     import numpy as np
 
@@ -333,6 +334,7 @@ def evaluate(config: EvalConfig, log: Log = _quiet) -> dict:
         "run": {"dir": str(run.dir), "task_set": run.task_set_name, "seed": run.seed, "iteration": run.iteration,
                 "algorithm": run.algorithm, run.algorithm: json.loads(json.dumps(dataclasses.asdict(run.config)))},
         "config": json.loads(json.dumps(dataclasses.asdict(config), default=str)),
+        "impl": envs.task_sets.impl_of(task_set),  # the physics used (config.impl may say "auto")
         "protocol": config.protocol,
         "families": list(families),
         "variants_per_family": plan.per_family,

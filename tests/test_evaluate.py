@@ -136,6 +136,7 @@ def test_train_split_adapts_on_the_training_variants(run_dir, tmp_path):
     assert not jax.tree.all(jax.tree.map(lambda a, b: bool((a == b).all()), plan.tasks, test_plan.tasks))
     result = evaluate.evaluate(dataclasses.replace(config, out_dir=tmp_path / "eval"))
     assert set(result["maml"]["success"]) == {*run.task_set.train_families, "all"}
+    assert result["config"]["impl"] == "auto" and result["impl"] == "jax"  # the physics used, resolved
 
 
 def test_metaworld_protocol(run_dir, tmp_path):
