@@ -139,3 +139,12 @@ def gripper_caging_pick(action, obj, obj_init, tcp, init_tcp, left_pad, right_pa
     closed = jnp.clip(action[3], 0.0, 1.0)
     gripping = jnp.where(caging > 0.97, closed, 0.0)
     return (hamacher_product(caging, gripping) + caging) / 2.0
+
+
+def reach(tcp, target, hand_init_pos, radius: float = 0.05):
+    """reach-v3's (and reach-wall-v3's) reward and success: 10 x `tolerance` of the tool-centre point's
+    distance (m) to `target` within `radius`, margin the distance from `hand_init_pos`; success within
+    `radius`. Returns (reward in [0, 10], success in {0, 1})."""
+    distance = jnp.linalg.norm(tcp - target)
+    reward = 10.0 * tolerance(distance, (0.0, radius), jnp.linalg.norm(hand_init_pos - target))
+    return reward, (distance <= radius).astype(jnp.float32)

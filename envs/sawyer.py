@@ -159,6 +159,18 @@ class SawyerEnv:
         """The two xy points Meta-World's reset keeps `min_object_goal_xy` apart (np or jnp arrays)."""
         return rand_vec[0:2], rand_vec[3:5]
 
+    def object_and_goal_layout(self, joint: str, rand_vec, settled_qpos, on_table: bool = False):
+        """`layout` of a free object (free joint `joint`) at rand_vec[0:3] with the goal at rand_vec[3:6];
+        no fixture moves. `on_table`: both at the object's settled height instead (the vector's z
+        entries ignored, as Meta-World's push families do)."""
+        address = self.qpos_address(joint)
+        obj_init, target = jnp.asarray(rand_vec[0:3]), jnp.asarray(rand_vec[3:6])
+        if on_table:
+            z_rest = settled_qpos[address + 2]  # the object sinks ~0.6 mm into the table while settling
+            obj_init, target = obj_init.at[2].set(z_rest), target.at[2].set(z_rest)
+        qpos = settled_qpos.at[address : address + 3].set(obj_init)
+        return qpos, {}, {"target_pos": target, "obj_init_pos": obj_init}
+
     # ----------------------------------------------------------------------------- task interface
     def scene_spec(self) -> scene.SceneSpec:
         """The task's bodies and contact pairs."""

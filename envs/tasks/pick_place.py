@@ -16,10 +16,7 @@ class PickPlaceV3(CylinderEnv):
     goal_high = (0.1, 0.9, 0.3)
 
     def layout(self, rand_vec, settled_qpos):
-        obj_init = rand_vec[0:3]  # z exactly 0.02 (the cylinder then sinks ~0.6 mm)
-        cylinder = self.qpos_address("objjoint")
-        qpos = settled_qpos.at[cylinder : cylinder + 3].set(obj_init)
-        return qpos, {}, {"target_pos": rand_vec[3:6], "obj_init_pos": obj_init}
+        return self.object_and_goal_layout("objjoint", rand_vec, settled_qpos)
 
     def reward(self, obs, action, live, episode):
         obj, tcp, target, obj_init = obs[4:7], live["tcp"], episode["target_pos"], episode["obj_init_pos"]

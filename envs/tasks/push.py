@@ -16,12 +16,7 @@ class PushV3(CylinderEnv):
     goal_high = (0.1, 0.9, 0.02)
 
     def layout(self, rand_vec, settled_qpos):
-        cylinder = self.qpos_address("objjoint")
-        z_rest = settled_qpos[cylinder + 2]  # the cylinder sinks ~0.6 mm into the table while settling
-        obj_init = jnp.array([rand_vec[0], rand_vec[1], z_rest])
-        target = jnp.array([rand_vec[3], rand_vec[4], z_rest])
-        qpos = settled_qpos.at[cylinder : cylinder + 3].set(obj_init)
-        return qpos, {}, {"target_pos": target, "obj_init_pos": obj_init}
+        return self.object_and_goal_layout("objjoint", rand_vec, settled_qpos, on_table=True)
 
     def reward(self, obs, action, live, episode):
         obj, tcp, target = obs[4:7], live["tcp"], episode["target_pos"]

@@ -38,12 +38,7 @@ class PushBackV3(SawyerEnv):
         return scene.SceneSpec(name=self.name, bodies=CUBE_BODY, pairs=pairs, cone="elliptic", condim=4)
 
     def layout(self, rand_vec, settled_qpos):
-        cube = self.qpos_address("objjoint")
-        z_rest = settled_qpos[cube + 2]  # both heights are the settled cube's (the vector's z is ignored)
-        obj_init = jnp.array([rand_vec[0], rand_vec[1], z_rest])
-        target = jnp.array([rand_vec[3], rand_vec[4], z_rest])
-        qpos = settled_qpos.at[cube : cube + 3].set(obj_init)
-        return qpos, {}, {"target_pos": target, "obj_init_pos": obj_init}
+        return self.object_and_goal_layout("objjoint", rand_vec, settled_qpos, on_table=True)
 
     def object_pose(self, data):
         return self.body_and_geom_pose(data, "obj", "objGeom")

@@ -22,12 +22,7 @@ class PushWallV3(CylinderEnv):
     extra_pairs = WALL_PAIRS + (("objSide", "wall"),)  # the cylinder (its capsule side) too
 
     def layout(self, rand_vec, settled_qpos):
-        cylinder = self.qpos_address("objjoint")
-        z_rest = settled_qpos[cylinder + 2]  # both heights are the settled cylinder's (the vector's z is ignored)
-        obj_init = jnp.array([rand_vec[0], rand_vec[1], z_rest])
-        target = jnp.array([rand_vec[3], rand_vec[4], z_rest])
-        qpos = settled_qpos.at[cylinder : cylinder + 3].set(obj_init)
-        return qpos, {}, {"target_pos": target, "obj_init_pos": obj_init}
+        return self.object_and_goal_layout("objjoint", rand_vec, settled_qpos, on_table=True)
 
     def reward(self, obs, action, live, episode):
         obj, tcp, target = obs[4:7], live["tcp"], episode["target_pos"]

@@ -1,7 +1,5 @@
 """reach-v3 (docs/metaworld.md §2.1): bring the gripper's tool-centre point within 5 cm of a goal in the air."""
 
-import jax.numpy as jnp
-
 from envs import rewards
 from envs.objects.cylinder import CylinderEnv
 from envs.registry import register
@@ -16,14 +14,7 @@ class ReachV3(CylinderEnv):
     goal_high = (0.1, 0.9, 0.3)
 
     def layout(self, rand_vec, settled_qpos):
-        obj = rand_vec[0:3]
-        cylinder = self.qpos_address("objjoint")  # the distractor cylinder
-        qpos = settled_qpos.at[cylinder : cylinder + 3].set(obj)
-        return qpos, {}, {"target_pos": rand_vec[3:6], "obj_init_pos": obj}
+        return self.object_and_goal_layout("objjoint", rand_vec, settled_qpos)  # the distractor cylinder
 
     def reward(self, obs, action, live, episode):
-        target = episode["target_pos"]
-        distance = jnp.linalg.norm(live["tcp"] - target)
-        margin = jnp.linalg.norm(episode["hand_init_pos"] - target)
-        reward = 10.0 * rewards.tolerance(distance, (0.0, 0.05), margin)
-        return reward, (distance <= 0.05).astype(jnp.float32)
+        return rewards.reach(live["tcp"], episode["target_pos"], episode["hand_init_pos"])

@@ -1,7 +1,5 @@
 """reach-wall-v3 (docs/tasks.md): bring the tool-centre point within 5 cm of a goal in the air behind a wall."""
 
-import jax.numpy as jnp
-
 from envs import rewards
 from envs.objects.cylinder import FLAT_CYLINDER_BODY, FLAT_CYLINDER_PAIRS, CylinderEnv
 from envs.objects.wall import BLOCK_WALL, WALL_PAIRS
@@ -21,14 +19,7 @@ class ReachWallV3(CylinderEnv):
     extra_pairs = WALL_PAIRS
 
     def layout(self, rand_vec, settled_qpos):
-        obj = rand_vec[0:3]
-        cylinder = self.qpos_address("objjoint")  # the distractor cylinder
-        qpos = settled_qpos.at[cylinder : cylinder + 3].set(obj)
-        return qpos, {}, {"target_pos": rand_vec[3:6], "obj_init_pos": obj}
+        return self.object_and_goal_layout("objjoint", rand_vec, settled_qpos)  # the distractor cylinder
 
     def reward(self, obs, action, live, episode):
-        target = episode["target_pos"]
-        distance = jnp.linalg.norm(live["tcp"] - target)
-        margin = jnp.linalg.norm(episode["hand_init_pos"] - target)
-        reward = 10.0 * rewards.tolerance(distance, (0.0, 0.05), margin)
-        return reward, (distance <= 0.05).astype(jnp.float32)
+        return rewards.reach(live["tcp"], episode["target_pos"], episode["hand_init_pos"])
