@@ -1,4 +1,7 @@
-"""The sliding window that window-open and window-close share (docs/metaworld.md §2.9-2.10): its MJCF and sites."""
+"""The sliding window that window-open and window-close share (docs/metaworld.md §2.9-2.10): its MJCF, sites and scene."""
+
+from envs import scene
+from envs.sawyer import SawyerEnv
 
 HANDLE_OPEN_START = (-0.04, -0.095, 0.0)  # site `handleOpenStart` on the pane
 HANDLE_CLOSE_START = (0.01, -0.095, 0.0)  # site `handleCloseStart` on the pane
@@ -36,3 +39,14 @@ WINDOW_BODIES = """
       </body>
     </body>
 """
+
+
+class WindowEnv(SawyerEnv):
+    """The window families' scene (the window and the hand-handle pair) and Meta-World's bounds for them."""
+
+    goal_low = (-0.5, 0.40, 0.05)  # Meta-World's goal_space is the hand box
+    goal_high = (0.5, 1.0, 0.5)
+    hand_init_pos = (0.0, 0.4, 0.2)
+
+    def scene_spec(self):
+        return scene.SceneSpec(name=self.name, bodies=WINDOW_BODIES, pairs=(("hand_box", "window_handle"),))

@@ -2,9 +2,8 @@
 
 import jax.numpy as jnp
 
-from envs import rewards, scene
-from envs.objects.window import HANDLE_CLOSE_START, PANE_TRAVEL, WINDOW_BODIES
-from envs.sawyer import SawyerEnv
+from envs import rewards
+from envs.objects.window import HANDLE_CLOSE_START, PANE_TRAVEL, WindowEnv
 from envs.registry import register
 
 TARGET_RADIUS = 0.05
@@ -14,16 +13,10 @@ HANDLE_INIT_OFFSET = (HANDLE_CLOSE_START[0] + PANE_TRAVEL, HANDLE_CLOSE_START[1]
 
 
 @register
-class WindowCloseV3(SawyerEnv):
+class WindowCloseV3(WindowEnv):
     name = "window-close-v3"
     rand_low = (0.0, 0.75, 0.2)
     rand_high = (0.0, 0.9, 0.2)
-    goal_low = (-0.5, 0.40, 0.05)  # Meta-World's goal_space is the hand box
-    goal_high = (0.5, 1.0, 0.5)
-    hand_init_pos = (0.0, 0.4, 0.2)
-
-    def scene_spec(self):
-        return scene.SceneSpec(name=self.name, bodies=WINDOW_BODIES, pairs=(("hand_box", "window_handle"),))
 
     def layout(self, rand_vec, settled_qpos):
         # Closed here, for the reset observation; `reset` then opens the pane (see there).

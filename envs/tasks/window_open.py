@@ -2,25 +2,18 @@
 
 import jax.numpy as jnp
 
-from envs import rewards, scene
-from envs.objects.window import HANDLE_OPEN_START, WINDOW_BODIES
-from envs.sawyer import SawyerEnv
+from envs import rewards
+from envs.objects.window import HANDLE_OPEN_START, WindowEnv
 from envs.registry import register
 
 TARGET_RADIUS = 0.05
 
 
 @register
-class WindowOpenV3(SawyerEnv):
+class WindowOpenV3(WindowEnv):
     name = "window-open-v3"
     rand_low = (-0.1, 0.7, 0.16)
     rand_high = (0.1, 0.9, 0.16)
-    goal_low = (-0.5, 0.40, 0.05)  # Meta-World's goal_space is the hand box
-    goal_high = (0.5, 1.0, 0.5)
-    hand_init_pos = (0.0, 0.4, 0.2)
-
-    def scene_spec(self):
-        return scene.SceneSpec(name=self.name, bodies=WINDOW_BODIES, pairs=(("hand_box", "window_handle"),))
 
     def layout(self, rand_vec, settled_qpos):
         qpos = settled_qpos.at[self.qpos_address("window_slide")].set(0.0)  # closed
