@@ -12,7 +12,7 @@
 # run as given, one after another (each once its own compile is done), reading their programs from
 # the cache: the timed runs never share the GPU, though they may share the host with later compiles.
 #
-# JOBS=N (for training runs, which leave the GPU mostly idle at these batch sizes): the commands run
+# JOBS=N (for training runs, which leave the GPU mostly idle at these batch sizes; not with WARM=1): the commands run
 # N at a time instead, each until the budget, without GPU preallocation, output in $OUT/job-<index>.log.
 #
 # MuJoCo Warp (`impl="warp"`) needs warp-lang, whose 149 MB wheel exceeds what one device call
@@ -52,6 +52,10 @@ install_warp() {  # reassembles and installs the staged wheel once every part is
 }
 stage_warp || exit 1
 if [ "${1:-}" = --stage-warp ]; then exit 0; fi
+if [ "${JOBS:-1}" -gt 1 ] && [ "${WARM:-0}" = 1 ]; then
+  echo "WARM=1 times the commands one after another; it cannot be combined with JOBS=$JOBS" >&2
+  exit 2
+fi
 OUT=${OUT:-/tmp/gpu}
 mkdir -p "$OUT"
 if [ -d .whl/gpu312 ] && ! python3 -c "import mujoco.mjx" 2>/dev/null; then
@@ -82,29 +86,23 @@ if [ "${WARM:-0}" = 1 ]; then
 fi
 
 export XLA_PYTHON_CLIENT_MEM_FRACTION=${XLA_PYTHON_CLIENT_MEM_FRACTION:-0.6}
-if [ "${JOBS:-1}" -gt 1 ]; then
-  i=0
-  for cmd in "$@"; do
-    while [ "$(jobs -rp | wc -l)" -ge "$JOBS" ]; do wait -n; done
-    left=$((deadline - SECONDS))
-    if [ "$left" -lt 60 ]; then echo "SKIPPED (budget): $cmd"; continue; fi
-    echo "+ [job $i] $cmd (budget left ${left} s, $(date +%T))"
-    ( XLA_PYTHON_CLIENT_PREALLOCATE=false timeout "$left" bash -c "$cmd" >"$OUT/job-$i.log" 2>&1
-      echo "  [job $i] exit $? at $SECONDS s" ) &
-    i=$((i + 1))
-  done
-  wait
-  exit 0
-fi
 i=0
 for cmd in "$@"; do
   if [ "${WARM:-0}" = 1 ]; then
     while [ ! -e "$compiled/$i" ] && [ "$SECONDS" -lt "$deadline" ]; do sleep 1; done
     echo "  [compile $i] done at $SECONDS s"
   fi
+  while [ "$(jobs -rp | wc -l)" -ge "${JOBS:-1}" ]; do wait -n; done
   i=$((i + 1))
   left=$((deadline - SECONDS))
   if [ "$left" -lt 60 ]; then echo "SKIPPED (budget): $cmd"; continue; fi
-  echo "+ $cmd (budget left ${left} s, $(date +%T))"
-  timeout "$left" bash -c "$cmd"
+  if [ "${JOBS:-1}" -gt 1 ]; then
+    echo "+ [job $((i - 1))] $cmd (budget left ${left} s, $(date +%T))"
+    ( XLA_PYTHON_CLIENT_PREALLOCATE=false timeout "$left" bash -c "$cmd" >"$OUT/job-$((i - 1)).log" 2>&1
+      echo "  [job $((i - 1))] exit $? at $SECONDS s" ) &
+  else
+    echo "+ $cmd (budget left ${left} s, $(date +%T))"
+    timeout "$left" bash -c "$cmd"
+  fi
 done
+wait
