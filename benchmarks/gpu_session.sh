@@ -19,12 +19,16 @@
 # carries (64 MiB). Split it here, carry one part per call while the machine stays warm (30 s after
 # each call), and the measuring call reassembles and installs it (RESULTS.md §4):
 #   bash benchmarks/gpu_session.sh --split-warp /path/to/warp_lang-1.19.0-py3-none-manylinux_2_28_x86_64.whl
-#       -> .whl/warp/part-00 .. part-03 (<= 40 MB each) and .whl/warp/SHA256SUMS (the wheel's sha256)
-#   run(command="bash benchmarks/gpu_session.sh --stage-warp", carry=[".whl/warp/part-00", ".whl/warp/SHA256SUMS"])
+#       -> .whl/warp/part-00 .. part-03 (<= 40 MB each), .whl/warp/SHA256SUMS (the wheel's sha256) and
+#          .whl/warp/PARTS (the parts' names)
+#   run(command="bash benchmarks/gpu_session.sh --stage-warp", carry=[".whl/warp/part-00", ".whl/warp/SHA256SUMS", ".whl/warp/PARTS"])
 #   ... the same for part-01 and part-02 ...
-#   run(command="OUT=$OUT bash benchmarks/gpu_session.sh '<cmd>' ...", carry=[".whl/warp/part-03", ".whl/warp/SHA256SUMS", ".whl/gpu312"])
-# --stage-warp copies the carried parts to /tmp/warp_parts; every run installs the wheel once all
-# its parts are staged (a part that is missing or a wrong sha256 is an error naming it).
+#   run(command="OUT=$OUT bash benchmarks/gpu_session.sh '<cmd>' ...", carry=[".whl/warp/part-03", ".whl/warp/SHA256SUMS", ".whl/warp/PARTS", ".whl/gpu312"])
+# Every call stages the parts it carries under /tmp/warp_parts (--stage-warp: and does nothing else),
+# so the calls that stage parts can run commands too (the parts in any order); the call that brings
+# the last part PARTS names reassembles and installs the wheel (a wrong sha256 is an error naming the
+# staged parts). The working tree travels with every call (~15 MB): a 40 MB part and .whl/gpu312
+# (18 MB) do not fit one call's 64 MiB together, the last, smaller part does.
 set -u
 WARP_PART_BYTES=40000000
 if [ "${1:-}" = --split-warp ]; then
@@ -32,15 +36,19 @@ if [ "${1:-}" = --split-warp ]; then
   mkdir -p .whl/warp && rm -f .whl/warp/part-* || exit 1
   split -b "$WARP_PART_BYTES" -d -a 2 "$wheel" .whl/warp/part- || exit 1
   (cd "$(dirname "$wheel")" && sha256sum "$(basename "$wheel")") >.whl/warp/SHA256SUMS || exit 1
+  (cd .whl/warp && ls part-*) >.whl/warp/PARTS || exit 1
   ls -l .whl/warp && exit 0
 fi
 stage_warp() {  # copies the carried parts into /tmp/warp_parts
   [ -d .whl/warp ] || return 0
   mkdir -p /tmp/warp_parts && cp .whl/warp/* /tmp/warp_parts/ && ls /tmp/warp_parts | tr '\n' ' ' && echo
 }
-install_warp() {  # reassembles and installs the staged wheel once every part is there
+install_warp() {  # reassembles and installs the staged wheel once every part that PARTS names is there
   [ -f /tmp/warp_parts/SHA256SUMS ] || return 0
   python3 -c "import warp" 2>/dev/null && return 0
+  local missing
+  missing=$(cd /tmp/warp_parts && for part in $(cat PARTS 2>/dev/null); do [ -f "$part" ] || printf '%s ' "$part"; done)
+  if [ -n "$missing" ]; then echo "warp wheel: not installed yet, still to stage: $missing"; return 0; fi
   read -r sum name </tmp/warp_parts/SHA256SUMS
   mkdir -p /tmp/warp_wheel && cat /tmp/warp_parts/part-* >"/tmp/warp_wheel/$name"
   if [ "$(sha256sum "/tmp/warp_wheel/$name" | cut -d' ' -f1)" != "$sum" ]; then

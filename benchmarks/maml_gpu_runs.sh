@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# The GPU meta-training runs of benchmarks/RESULTS.md §11 ("On the GPU"), several side by side on one
+# GPU, each carried across 10-minute device calls by gpu_train_job.sh (train with --time-budget, resume,
+# then meta-test on Meta-World's 50 test goals, K = 5). One device call:
+#   OUT=$OUT bash benchmarks/maml_gpu_runs.sh
+# with `runs/gpu` carried (what the last call handed back, unpacked from $OUT/runs-gpu.tgz with
+# `tar -xzf ... -C runs`; absent the first time); the call ends by packing runs/gpu into $OUT again.
+# Call it until every run holds eval/eval.json. TRAIN_BUDGET_S (default 380) is each run's training
+# time per call, BUDGET_S (default 540) the call's (gpu_session.sh); the rest is for meta-testing.
+set -u
+train_budget=${TRAIN_BUDGET_S:-380}
+job="bash benchmarks/gpu_train_job.sh"
+test50() { echo "--variants 50 --adapt-steps 5 --report-steps 0 1 5 --no-baseline --seed $1"; }
+reach="--task-set ML1:reach-v3 --preset large --iterations 45 --checkpoint-every 5"
+push="--task-set ML1:push-v3 --meta-batch-size 20 --episodes-per-task 10 --iterations 80 --checkpoint-every 5"
+runs=(
+  "$job runs/gpu/reach-mb40-e20 $train_budget '$(test50 0)' $reach --meta-batch-size 40"
+  "$job runs/gpu/reach-mb20-e40 $train_budget '$(test50 0)' $reach --episodes-per-task 40"
+  "$job runs/gpu/reach-mb20-e20-msgd $train_budget '$(test50 0)' $reach --learn-inner-lr"
+  "$job runs/gpu/reach-mb20-e20-s1 $train_budget '$(test50 1)' $reach --seed 1"
+  "$job runs/gpu/push-mb20-e10-s1 $train_budget '$(test50 1)' $push --seed 1"
+  "$job runs/gpu/push-mb20-e10-s2 $train_budget '$(test50 2)' $push --seed 2"
+)
+mkdir -p runs/gpu
+JOBS=${JOBS:-${#runs[@]}} BUDGET_S=${BUDGET_S:-540} bash benchmarks/gpu_session.sh "${runs[@]}"
+status=$?
+[ -n "${OUT:-}" ] && tar -czf "$OUT/runs-gpu.tgz" -C runs gpu
+exit $status
