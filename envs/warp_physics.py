@@ -27,7 +27,9 @@ solver-iteration bit's, which our 4 Newton iterations set routinely). With the b
 buffer cannot overflow in a single vmap over the batch; a nested vmap (`vmap(vmap(step))`) hands
 Warp all worlds with the inner vmap's buffer, and any overflow, whatever its cause, stops the run:
 every step checks the bits (one host callback) and raises `WarpOverflowError`, naming the scene,
-the overflowed buffer and its sizes. Contacts are never dropped silently.
+the overflowed buffer and its sizes. Contacts are never dropped silently. For measuring what that
+callback costs, $MJX_MAML_WARP_OVERFLOW_CHECK=off (read when a `WarpPhysics` is made; "step", the
+default, checks every step) leaves it out: benchmarks only (benchmarks/RESULTS.md §4).
 
 World-static geoms. Warp computes the pose of a geom whose body is welded to the world (not under a
 mocap body) once, in `make_data`, and its kinematics skips them (`_geom_local_to_global`). The
@@ -45,6 +47,7 @@ from __future__ import annotations
 
 import copy
 import functools
+import os
 
 import jax
 import jax.numpy as jnp
@@ -75,6 +78,7 @@ MAX_CONTACTS: dict[tuple[int, int], int] = {
     (_G.mjGEOM_BOX, _G.mjGEOM_BOX): 8,  # the primitive collider: this module disables native CCD
 }
 NATIVE_CCD = False  # box-box through Warp's native CCD (True) or its primitive collider (False, the default)
+OVERFLOW_CHECK_VAR = "MJX_MAML_WARP_OVERFLOW_CHECK"  # "step" (the default) or "off" (module docstring)
 # Constraint rows of one equality constraint, by mjtEq (a flex constraint: one row per flex edge).
 _EQUALITY_ROWS = {mujoco.mjtEq.mjEQ_CONNECT: 3, mujoco.mjtEq.mjEQ_WELD: 6, mujoco.mjtEq.mjEQ_JOINT: 1,
                   mujoco.mjtEq.mjEQ_TENDON: 1, mujoco.mjtEq.mjEQ_DISTANCE: 1}
@@ -232,6 +236,10 @@ class WarpPhysics:
         self._geom_quat = np.asarray(mjm.geom_quat[self.static_geom_ids], np.float32)
         self._geom_body = np.asarray(mjm.geom_bodyid[self.static_geom_ids], np.int32)
         self._overflow_bits = buffer_overflow_bits()
+        check = os.environ.get(OVERFLOW_CHECK_VAR, "step")
+        if check not in ("step", "off"):
+            raise ValueError(f"${OVERFLOW_CHECK_VAR} must be 'step' or 'off'; got {check!r}")
+        self.checks_overflow = check == "step"
         self.step = self._batched(self._substeps)
 
     # ----------------------------------------------------------------------------- reset
@@ -286,6 +294,8 @@ class WarpPhysics:
 
     # ----------------------------------------------------------------------------- overflow
     def _check(self, data: mjx.Data, worlds: int) -> None:
+        if not self.checks_overflow:
+            return
         impl = data._impl
         sizes = {"naconmax": impl.naconmax, "njmax": impl.njmax, "worlds": worlds}
         jax.debug.callback(functools.partial(self.check_overflow, **sizes), impl.overflow, impl.nacon, impl.nefc)

@@ -193,6 +193,23 @@ def test_contact_buffer_overflow_raises_a_clear_error(monkeypatch):
 
 
 @needs_warp
+def test_overflow_check_switch_is_validated_and_off_skips_the_check(monkeypatch):
+    """$MJX_MAML_WARP_OVERFLOW_CHECK (benchmarks only): a bad value is refused naming it; "off" steps
+    the same too-small buffers without the check (what the check costs is measured that way)."""
+    from envs import warp_physics
+
+    monkeypatch.setenv(warp_physics.OVERFLOW_CHECK_VAR, "sometimes")
+    with pytest.raises(ValueError, match=r"MJX_MAML_WARP_OVERFLOW_CHECK must be 'step' or 'off'; got 'sometimes'"):
+        registry.family_class("push-v3")("warp")
+    monkeypatch.setenv(warp_physics.OVERFLOW_CHECK_VAR, "off")
+    monkeypatch.setattr(warp_physics, "contact_capacity", lambda mjm: 1)
+    env = registry.family_class("push-v3")("warp")
+    tasks = envs.make_tasks("push-v3", np.asarray(ROLLOUTS["push-v3"]["rand"][:2], np.float32), True)
+    state = jax.vmap(env.reset)(jax.random.split(jax.random.PRNGKey(0), 2), tasks)
+    jax.block_until_ready(jax.jit(jax.vmap(env.step))(state, jnp.zeros((2, 4))))
+
+
+@needs_warp
 def test_autoreset_select_keeps_the_shared_contact_buffer():
     from envs.autoreset import _where
 
