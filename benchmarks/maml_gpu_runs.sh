@@ -17,8 +17,6 @@ runs=(
   "$job runs/gpu/reach-mb40-e20 $train_budget '$(test50 0)' $reach --meta-batch-size 40"
   "$job runs/gpu/reach-mb20-e40 $train_budget '$(test50 0)' $reach --episodes-per-task 40"
   "$job runs/gpu/reach-mb20-e20-msgd $train_budget '$(test50 0)' $reach --learn-inner-lr"
-  "$job runs/gpu/reach-mb20-e20-s1 $train_budget '$(test50 1)' $reach --seed 1"
-  "$job runs/gpu/push-mb20-e10-s1 $train_budget '$(test50 1)' $push --seed 1"
   "$job runs/gpu/push-mb20-e10-s2 $train_budget '$(test50 2)' $push --seed 2"
 )
 mkdir -p runs/gpu

@@ -1,4 +1,5 @@
-"""Task sets by name: Meta-World's benchmarks (ML1, MT1, ML10, MT10, PAPER) and any registered set.
+"""Task sets by name: Meta-World's benchmarks (ML1, MT1, ML10, MT10, ML25, MT25, ML45, MT50, PAPER) and any
+registered set.
 
 `get(name, seed)` builds a task set; `register_task_set(name, factory)` adds one (an exact name such as
 "test:pointmass", or a pattern such as "ML1:<task>" covering every "ML1:..." name), and `describe()`
@@ -40,6 +41,41 @@ ML10_TEST = ("drawer-open-v3", "door-close-v3", "shelf-place-v3", "sweep-into-v3
 MT10 = (
     "reach-v3", "push-v3", "pick-place-v3", "door-open-v3", "drawer-open-v3", "drawer-close-v3",
     "button-press-topdown-v3", "peg-insert-side-v3", "window-open-v3", "window-close-v3",
+)
+# Meta-World 3.1.1's larger benchmarks (metaworld.env_dict ML25_V3, MT25_V3, ML45_V3, MT50_V3), in its
+# order. ML25's test split repeats basketball-v3 from its train split, as Meta-World's does.
+MT25 = (
+    "reach-v3", "push-v3", "pick-place-v3", "door-open-v3", "drawer-open-v3", "drawer-close-v3",
+    "button-press-topdown-v3", "peg-insert-side-v3", "window-open-v3", "window-close-v3", "coffee-pull-v3",
+    "pick-out-of-hole-v3", "disassemble-v3", "pick-place-wall-v3", "basketball-v3", "stick-pull-v3",
+    "button-press-wall-v3", "faucet-open-v3", "door-lock-v3", "lever-pull-v3", "sweep-into-v3",
+    "faucet-close-v3", "coffee-button-v3", "button-press-topdown-wall-v3", "dial-turn-v3",
+)
+ML25_TRAIN = MT25
+ML25_TEST = ("basketball-v3", "door-close-v3", "shelf-place-v3", "sweep-v3", "button-press-v3")
+ML45_TRAIN = (
+    "assembly-v3", "basketball-v3", "button-press-topdown-v3", "button-press-topdown-wall-v3", "button-press-v3",
+    "button-press-wall-v3", "coffee-button-v3", "coffee-pull-v3", "coffee-push-v3", "dial-turn-v3",
+    "disassemble-v3", "door-close-v3", "door-open-v3", "drawer-close-v3", "drawer-open-v3", "faucet-open-v3",
+    "faucet-close-v3", "hammer-v3", "handle-press-side-v3", "handle-press-v3", "handle-pull-side-v3",
+    "handle-pull-v3", "lever-pull-v3", "pick-place-wall-v3", "pick-out-of-hole-v3", "push-back-v3",
+    "pick-place-v3", "plate-slide-v3", "plate-slide-side-v3", "plate-slide-back-v3", "plate-slide-back-side-v3",
+    "peg-insert-side-v3", "peg-unplug-side-v3", "soccer-v3", "stick-push-v3", "stick-pull-v3", "push-wall-v3",
+    "push-v3", "reach-wall-v3", "reach-v3", "shelf-place-v3", "sweep-into-v3", "sweep-v3", "window-open-v3",
+    "window-close-v3",
+)
+ML45_TEST = ("bin-picking-v3", "box-close-v3", "hand-insert-v3", "door-lock-v3", "door-unlock-v3")
+MT50 = (
+    "assembly-v3", "basketball-v3", "bin-picking-v3", "box-close-v3", "button-press-topdown-v3",
+    "button-press-topdown-wall-v3", "button-press-v3", "button-press-wall-v3", "coffee-button-v3",
+    "coffee-pull-v3", "coffee-push-v3", "dial-turn-v3", "disassemble-v3", "door-close-v3", "door-lock-v3",
+    "door-open-v3", "door-unlock-v3", "hand-insert-v3", "drawer-close-v3", "drawer-open-v3", "faucet-open-v3",
+    "faucet-close-v3", "hammer-v3", "handle-press-side-v3", "handle-press-v3", "handle-pull-side-v3",
+    "handle-pull-v3", "lever-pull-v3", "pick-place-wall-v3", "pick-out-of-hole-v3", "pick-place-v3",
+    "plate-slide-v3", "plate-slide-side-v3", "plate-slide-back-v3", "plate-slide-back-side-v3",
+    "peg-insert-side-v3", "peg-unplug-side-v3", "soccer-v3", "stick-push-v3", "stick-pull-v3", "push-v3",
+    "push-wall-v3", "push-back-v3", "reach-v3", "reach-wall-v3", "shelf-place-v3", "sweep-into-v3", "sweep-v3",
+    "window-open-v3", "window-close-v3",
 )
 # The paper's setting: meta-train on 10 tasks, meta-test on seen (push, handle-pull: new goals) and unseen
 # (drawer-close, sweep-into) families.
@@ -195,6 +231,26 @@ def mt10(seed: int = 0) -> TaskSet:
     return _multi("MT10", MT10, (), seed, seed, True)
 
 
+def ml25(seed: int = 0) -> TaskSet:
+    """ML25: meta-train on 25 families, meta-test on 5 (basketball among them, as in Meta-World), goal hidden."""
+    return _multi("ML25", ML25_TRAIN, ML25_TEST, seed, seed, False)
+
+
+def mt25(seed: int = 0) -> TaskSet:
+    """MT25: 25 families, 50 goals each, goal observable (the train tasks serve as the test split)."""
+    return _multi("MT25", MT25, (), seed, seed, True)
+
+
+def ml45(seed: int = 0) -> TaskSet:
+    """ML45: meta-train on 45 families, meta-test on 5 others, 50 goals each, goal hidden."""
+    return _multi("ML45", ML45_TRAIN, ML45_TEST, seed, seed, False)
+
+
+def mt50(seed: int = 0) -> TaskSet:
+    """MT50: all 50 families, 50 goals each, goal observable (the train tasks serve as the test split)."""
+    return _multi("MT50", MT50, (), seed, seed, True)
+
+
 def paper(seed: int = 0) -> TaskSet:
     """PAPER: meta-train on 10 families; meta-test on push, handle-pull (new goals), drawer-close, sweep-into."""
     return _multi("PAPER", PAPER_TRAIN, PAPER_TEST, seed, seed + 1, False)
@@ -290,7 +346,8 @@ def impl_of(task_set: TaskSetLike) -> str:
 def get(name: str, seed: int = 0, impl: str = "jax") -> TaskSetLike:
     """The task set registered as `name` (or covered by a registered pattern), built with `seed`.
 
-    Built in: "ML1:<task>", "MT1:<task>" (<task> any registered family), "ML10", "MT10", "PAPER".
+    Built in: "ML1:<task>", "MT1:<task>" (<task> any registered family), "ML10", "MT10", "PAPER", "ML25",
+    "MT25", "ML45", "MT50".
     `impl`: the physics of its batch envs, "jax", "warp" or "auto" (`with_impl`; envs/impls.py).
 
     Raises:
@@ -321,3 +378,7 @@ register_task_set("MT1:<task>", mt1)
 register_task_set("ML10", ml10)
 register_task_set("MT10", mt10)
 register_task_set("PAPER", paper)
+register_task_set("ML25", ml25)
+register_task_set("MT25", mt25)
+register_task_set("ML45", ml45)
+register_task_set("MT50", mt50)

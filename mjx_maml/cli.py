@@ -35,6 +35,10 @@ TASK_SETS: dict[str, str] = {
     "ML10": "Meta-World ML10: 10 train families, 5 unseen test families, goal hidden",
     "MT10": "Meta-World MT10: 10 families, goal observable (tested on the train goals)",
     "PAPER": "the paper's: 10 train families; test push, handle-pull (new goals), drawer-close, sweep-into",
+    "ML25": "Meta-World ML25: 25 train families, 5 test families (basketball in both), goal hidden (not available yet: families missing)",
+    "MT25": "Meta-World MT25: 25 families, goal observable (tested on the train goals) (not available yet: families missing)",
+    "ML45": "Meta-World ML45: 45 train families, 5 unseen test families, goal hidden (not available yet: families missing)",
+    "MT50": "Meta-World MT50: all 50 families, goal observable (tested on the train goals) (not available yet: families missing)",
 }
 EXTENSIONS_NOTE = "more task sets and task families come from the modules named in --imports (e.g. tests.pointmass: test:pointmass)"
 

@@ -76,7 +76,8 @@ class TrainConfig:
     """Meta-training run.
 
     Attributes:
-      task_set: the task set (listed above): "ML1:<task>", "MT1:<task>", "ML10", "MT10", "PAPER".
+      task_set: the task set (listed above): "ML1:<task>", "MT1:<task>", "ML10", "MT10", "PAPER", "ML25",
+        "MT25", "ML45", "MT50".
       algorithm: the registered algorithm to train (`mjx_maml.learner`); its settings are the field
         of the same name ("maml": --meta-batch-size, --inner-lr, ...) or the one its registration
         names (`Algorithm.settings_field`).

@@ -52,9 +52,10 @@ Every episode is simulated until its first success (or 500 steps) so that
 
 ``tasksets.npz``: task vectors of Meta-World's own benchmarks, keys like
 ``ML1/push-v3/seed42/train`` -> (50, k), ``MT1/push-v3/seed0/train``,
-``ML10/seed42/train/<env>``, ``ML10/seed42/test/<env>``, ``MT10/seed42/train/<env>``,
-plus ``.../env_names`` (task order of the flat task lists), ``ML10/train_env_names``,
-``ML10/train_class_names`` (and test), ``MT10/train_env_names``, and ``meta``.
+``ML10/seed42/train/<env>``, ``ML10/seed42/test/<env>``, ``MT10/seed42/train/<env>`` (the same for
+ML25, ML45, MT25 and MT50: ``ML_BENCHMARKS``, ``MT_BENCHMARKS``), plus ``.../env_names`` (task order of
+the flat task lists), ``ML10/train_env_names``, ``ML10/train_class_names`` (and test),
+``MT10/train_env_names``, and ``meta``.
 
 ``scripted_success.json``: scripted-policy success rate over the first 20 tasks of
 ``MT1(task, seed=0).train_tasks`` (goal observable, 500 steps max, success at any
@@ -75,8 +76,8 @@ same noise can be fed to ours), goal observable, success at any step of 500; suc
 first-success steps, task vectors and each episode's sum |noise| (to check the noise is the same).
 
 With ``--merge`` the three shared files (``tasksets.npz``, ``scripted_success.json``, ``settle.json``)
-keep the entries of the tasks not given and replace those of the tasks given (``tasksets.npz``'s ML10 and
-MT10 entries are recorded again each time); without it they are rewritten for exactly ``--tasks``.
+keep the entries of the tasks not given and replace those of the tasks given (``tasksets.npz``'s entries of the
+benchmarks are recorded again each time); without it they are rewritten for exactly ``--tasks``.
 
 ``settle.json``: the robot state right after ``reset()`` (arm joints right_j0..6 and
 finger slides r_close/l_close by joint name, their qvel, hand xpos, tcp, mocap) for
@@ -518,6 +519,21 @@ def _previous(path, merge):
         return json.load(f)
 
 
+ML_BENCHMARKS = ("ML10", "ML25", "ML45")  # Meta-World's meta-learning benchmarks recorded at seed 42
+MT_BENCHMARKS = ("MT10", "MT25", "MT50")  # and its multi-task ones
+
+
+def record_benchmark_split(arrays, prefix, names_prefix, tasks, classes):
+    """Adds one benchmark split's task vectors to `arrays`: `<prefix>/env_names` (the task list's env of
+    every task, in order), `<prefix>/<env>` (that env's (50, k) vectors, in task-list order), and
+    `<names_prefix>_env_names` / `_class_names` (the split's envs and their classes, in order)."""
+    arrays[f"{prefix}/env_names"] = np.array([t.env_name for t in tasks], dtype=str)
+    for env_name in classes:
+        arrays[f"{prefix}/{env_name}"] = np.stack([task_rand_vec(t) for t in tasks if t.env_name == env_name])
+    arrays[f"{names_prefix}_env_names"] = np.array(list(classes.keys()), dtype=str)
+    arrays[f"{names_prefix}_class_names"] = np.array([c.__name__ for c in classes.values()], dtype=str)
+
+
 def record_tasksets(names, out_dir, merge=False):
     t0 = time.time()
     arrays: dict[str, np.ndarray] = {}
@@ -543,30 +559,19 @@ def record_tasksets(names, out_dir, merge=False):
             }
         print(f"[tasksets] {name} done ({time.time() - t0:.0f}s)", flush=True)
 
-    ml10 = metaworld.ML10(seed=42)
-    for split, tasks, classes in (("train", ml10.train_tasks, ml10.train_classes),
-                                  ("test", ml10.test_tasks, ml10.test_classes)):
-        env_names = [t.env_name for t in tasks]
-        arrays[f"ML10/seed42/{split}/env_names"] = np.array(env_names, dtype=str)
-        for env_name in classes:
-            arrays[f"ML10/seed42/{split}/{env_name}"] = np.stack(
-                [task_rand_vec(t) for t in tasks if t.env_name == env_name])
-        arrays[f"ML10/{split}_env_names"] = np.array(list(classes.keys()), dtype=str)
-        arrays[f"ML10/{split}_class_names"] = np.array(
-            [c.__name__ for c in classes.values()], dtype=str)
-        checks[f"ML10/{split}_partially_observable"] = task_po(tasks[0])
-    mt10 = metaworld.MT10(seed=42)
-    env_names = [t.env_name for t in mt10.train_tasks]
-    arrays["MT10/seed42/train/env_names"] = np.array(env_names, dtype=str)
-    for env_name in mt10.train_classes:
-        arrays[f"MT10/seed42/train/{env_name}"] = np.stack(
-            [task_rand_vec(t) for t in mt10.train_tasks if t.env_name == env_name])
-    arrays["MT10/train_env_names"] = np.array(list(mt10.train_classes.keys()), dtype=str)
-    arrays["MT10/train_class_names"] = np.array(
-        [c.__name__ for c in mt10.train_classes.values()], dtype=str)
-    checks["MT10_partially_observable"] = task_po(mt10.train_tasks[0])
+    for label in ML_BENCHMARKS:  # train and test splits, goal hidden
+        bench = getattr(metaworld, label)(seed=42)
+        for split, tasks, classes in (("train", bench.train_tasks, bench.train_classes),
+                                      ("test", bench.test_tasks, bench.test_classes)):
+            record_benchmark_split(arrays, f"{label}/seed42/{split}", f"{label}/{split}", tasks, classes)
+            checks[f"{label}/{split}_partially_observable"] = task_po(tasks[0])
+    for label in MT_BENCHMARKS:  # one split, goal observable
+        bench = getattr(metaworld, label)(seed=42)
+        record_benchmark_split(arrays, f"{label}/seed42/train", f"{label}/train", bench.train_tasks,
+                               bench.train_classes)
+        checks[f"{label}_partially_observable"] = task_po(bench.train_tasks[0])
     # ML10 vs ML1 with the same seed (ML10 draws every env from one RNG stream).
-    for env_name in ml10.train_classes:
+    for env_name in map(str, arrays["ML10/train_env_names"]):
         k = f"ML1/{env_name}/seed42/train"
         if k in arrays:
             checks[f"ML10_train_{env_name}_equals_ML1_seed42"] = bool(
@@ -574,7 +579,7 @@ def record_tasksets(names, out_dir, merge=False):
     meta = {
         "versions": versions(),
         "note": ("rand_vec = pickle.loads(task.data)['rand_vec']; ML1 test uses seed+1; "
-                 "ML10 train and test both use seed 42; rows are in task-list order"),
+                 "ML10/ML25/ML45 train and test and MT10/MT25/MT50 all use seed 42; rows are in task-list order"),
         "checks": checks,
     }
     arrays["meta"] = np.array(json.dumps(meta, sort_keys=True))

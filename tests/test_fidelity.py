@@ -155,15 +155,25 @@ def test_ml1_task_vectors_equal_metaworld(name, seed):
     np.testing.assert_allclose(np.asarray(task_set.test_tasks.rand_vec)[:, :k], test, atol=1e-7)
 
 
-def test_ml10_task_vectors_equal_metaworld():
-    """ML10(seed=42): train/test families in Meta-World's order and each family's 50 task vectors."""
+def _benchmark_families_or_skip(label: str, recorded: list[str]) -> None:
+    """Skips (naming them) while some of a benchmark's families are not implemented: its task vectors
+    come from one RNG stream through all of them in order, so none can be checked before all exist."""
+    missing = [name for name in recorded if name not in registry.task_names()]
+    if missing:
+        pytest.skip(f"{label} needs {len(missing)} families not implemented yet: {', '.join(missing)}")
+
+
+@pytest.mark.parametrize("label", ["ML10", "ML25", "ML45"])
+def test_ml_benchmark_task_vectors_equal_metaworld(label):
+    """ML10 / ML25 / ML45 (seed=42): train/test families in Meta-World's order and each family's 50 task vectors."""
     seed = 42
     with np.load(DATA / "tasksets.npz") as sets:
-        recorded = {split: [str(n) for n in sets[f"ML10/{split}_env_names"]] for split in ("train", "test")}
+        recorded = {split: [str(n) for n in sets[f"{label}/{split}_env_names"]] for split in ("train", "test")}
         vectors = {
-            split: {name: sets[f"ML10/seed{seed}/{split}/{name}"] for name in recorded[split]} for split in ("train", "test")
+            split: {name: sets[f"{label}/seed{seed}/{split}/{name}"] for name in recorded[split]} for split in ("train", "test")
         }
-    task_set = task_sets.get("ML10", seed)
+    _benchmark_families_or_skip(label, recorded["train"] + recorded["test"])
+    task_set = task_sets.get(label, seed)
     for split in ("train", "test"):
         assert list(task_set.families(split)) == recorded[split]
         tasks = task_set.tasks(split)
@@ -176,13 +186,15 @@ def test_ml10_task_vectors_equal_metaworld():
         assert not np.asarray(tasks.goal_observable).any()
 
 
-def test_mt10_task_vectors_equal_metaworld():
-    """MT10(seed=42): the 10 families in Meta-World's order and each family's 50 task vectors, goal observable."""
+@pytest.mark.parametrize("label", ["MT10", "MT25", "MT50"])
+def test_mt_benchmark_task_vectors_equal_metaworld(label):
+    """MT10 / MT25 / MT50 (seed=42): the families in Meta-World's order and each family's 50 task vectors, goal observable."""
     seed = 42
     with np.load(DATA / "tasksets.npz") as sets:
-        recorded = [str(n) for n in sets["MT10/train_env_names"]]
-        vectors = {name: sets[f"MT10/seed{seed}/train/{name}"] for name in recorded}
-    task_set = task_sets.get("MT10", seed)
+        recorded = [str(n) for n in sets[f"{label}/train_env_names"]]
+        vectors = {name: sets[f"{label}/seed{seed}/train/{name}"] for name in recorded}
+    _benchmark_families_or_skip(label, recorded)
+    task_set = task_sets.get(label, seed)
     assert list(task_set.families("train")) == list(task_set.families("test")) == recorded
     tasks = task_set.tasks("train")
     rand_vec = np.asarray(tasks.rand_vec).reshape(len(recorded), task_sets.N_GOALS, -1)
@@ -192,6 +204,19 @@ def test_mt10_task_vectors_equal_metaworld():
         assert (family[i] == registry.family_index(name)).all()
         np.testing.assert_allclose(rand_vec[i, :, :k], vectors[name], atol=1e-7, err_msg=name)
     assert np.asarray(tasks.goal_observable).all()
+
+
+def test_benchmark_family_lists_equal_metaworld():
+    """Our ML25/MT25/ML45/MT50 member lists are Meta-World's, in its order (checked while families are missing too)."""
+    with np.load(DATA / "tasksets.npz") as sets:
+        def names(key):
+            return tuple(str(n) for n in sets[key])
+
+        assert task_sets.ML25_TRAIN == names("ML25/train_env_names") and task_sets.ML25_TEST == names("ML25/test_env_names")
+        assert task_sets.ML45_TRAIN == names("ML45/train_env_names") and task_sets.ML45_TEST == names("ML45/test_env_names")
+        assert task_sets.MT25 == names("MT25/train_env_names") and task_sets.MT50 == names("MT50/train_env_names")
+        assert task_sets.ML10_TRAIN == names("ML10/train_env_names") and task_sets.MT10 == names("MT10/train_env_names")
+    assert set(task_sets.MT50) == set(task_sets.ML45_TRAIN + task_sets.ML45_TEST)
 
 
 def test_drawer_close_push_on_matches_recorded_metaworld():
