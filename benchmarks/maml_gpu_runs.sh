@@ -7,6 +7,7 @@
 # `tar -xzf ... -C runs`; absent the first time); the call ends by packing runs/gpu into $OUT again.
 # Call it until every run holds eval/eval.json. TRAIN_BUDGET_S (default 380) is each run's training
 # time per call, BUDGET_S (default 540) the call's (gpu_session.sh); the rest is for meta-testing.
+# ONLY="NAME ..." runs just those (names of their run directories), all side by side (JOBS to limit).
 set -u
 train_budget=${TRAIN_BUDGET_S:-380}
 job="bash benchmarks/gpu_train_job.sh"
@@ -19,6 +20,12 @@ runs=(
   "$job runs/gpu/reach-mb20-e20-msgd $train_budget '$(test50 0)' $reach --learn-inner-lr"
   "$job runs/gpu/push-mb20-e10-s2 $train_budget '$(test50 2)' $push --seed 2"
 )
+if [ -n "${ONLY:-}" ]; then  # ONLY="reach-mb20-e40 ...": just these runs (their directory names)
+  chosen=()
+  for r in "${runs[@]}"; do for name in $ONLY; do [[ "$r" == *" runs/gpu/$name "* ]] && chosen+=("$r"); done; done
+  [ ${#chosen[@]} -gt 0 ] || { echo "ONLY=$ONLY names none of the runs" >&2; exit 2; }
+  runs=("${chosen[@]}")
+fi
 mkdir -p runs/gpu
 JOBS=${JOBS:-${#runs[@]}} BUDGET_S=${BUDGET_S:-540} bash benchmarks/gpu_session.sh "${runs[@]}"
 status=$?
