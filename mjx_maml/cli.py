@@ -28,6 +28,8 @@ META_WORLD_TASKS: tuple[str, ...] = (
     "handle-press-v3", "handle-press-side-v3", "handle-pull-side-v3", "push-back-v3",
     "plate-slide-v3", "plate-slide-side-v3", "plate-slide-back-v3", "plate-slide-back-side-v3",
 )
+# `envs.impls.CHOICES`, the envs' physics a command may ask for (tests/test_faults.py checks the two agree).
+IMPL_CHOICES: tuple[str, ...] = ("jax", "warp", "auto")
 # `envs.task_sets.get` names, one line each (tests/test_faults.py checks them against the envs).
 TASK_SETS: dict[str, str] = {
     "ML1:<task>": "Meta-World ML1: one family, 50 train goals (seed) and 50 test goals (seed + 1), goal hidden",

@@ -112,7 +112,7 @@ class EvalConfig:
     baseline: bool = True
     baseline_from: Path | None = None
     compile_cache: str = "default"
-    impl: Literal["jax", "warp", "auto"] = "auto"
+    impl: Literal[cli.IMPL_CHOICES] = "auto"
     ppo: PPOConfig = PPOConfig()
     metaworld: MetaWorldSettings = MetaWorldSettings()
 
@@ -127,8 +127,8 @@ class EvalConfig:
         bad = [k for k in self.report_steps if not 0 <= k <= self.updates]
         if bad:
             raise ValueError(f"report_steps {bad} outside [0, {self.updates}] (the adaptation steps K of the protocol)")
-        if self.impl not in ("jax", "warp", "auto"):
-            raise ValueError(f"impl must be one of 'jax', 'warp', 'auto'; got {self.impl!r}")
+        if self.impl not in cli.IMPL_CHOICES:
+            raise ValueError(f"impl must be one of {', '.join(map(repr, cli.IMPL_CHOICES))}; got {self.impl!r}")
         if self.ppo.variants and self.protocol != "variants":
             raise ValueError(f"ppo.variants must be 0 under {self.protocol!r}; got {self.ppo.variants}")
         if self.split != "test" and self.protocol == "metaworld":

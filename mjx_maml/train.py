@@ -122,7 +122,7 @@ class TrainConfig:
     coordinator_address: str = ""
     num_processes: int = 1
     process_id: int = 0
-    impl: Literal["jax", "warp", "auto"] = "auto"
+    impl: Literal[cli.IMPL_CHOICES] = "auto"
     maml: MAMLConfig = MAMLConfig(meta_batch_size=10, episodes_per_task=4, horizon=150, hidden_sizes=(100, 100))
 
     def __post_init__(self):
@@ -142,8 +142,8 @@ class TrainConfig:
             raise ValueError(f"devices must be >= 0 (0: all devices); got {self.devices}")
         if not 0 <= self.process_id < self.num_processes:
             raise ValueError(f"process_id must be in [0, num_processes={self.num_processes}); got {self.process_id}")
-        if self.impl not in ("jax", "warp", "auto"):
-            raise ValueError(f"impl must be one of 'jax', 'warp', 'auto'; got {self.impl!r}")
+        if self.impl not in cli.IMPL_CHOICES:
+            raise ValueError(f"impl must be one of {', '.join(map(repr, cli.IMPL_CHOICES))}; got {self.impl!r}")
         if self.num_processes > 1 and not self.coordinator_address:
             raise ValueError("a multi-process run (num_processes > 1) needs --coordinator-address host:port")
 

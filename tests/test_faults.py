@@ -473,6 +473,7 @@ def test_help_listing_matches_the_envs():
     from mjx_maml import cli
 
     assert cli.META_WORLD_TASKS == envs.TASK_NAMES
+    assert cli.IMPL_CHOICES == envs.impls.CHOICES
     for name, summary in cli.TASK_SETS.items():
         try:
             envs.task_sets.get(name.replace("<task>", "reach-v3"), seed=0)
