@@ -144,6 +144,7 @@ ALL_TASKS = [
     "plate-slide-side-v3",
     "plate-slide-back-v3",
     "plate-slide-back-side-v3",
+    "coffee-button-v3",
 ]
 
 MAX_PATH = 500

@@ -57,6 +57,7 @@ POLICIES = {
     "plate-slide-side-v3": "SawyerPlateSlideSideV3Policy",
     "plate-slide-back-v3": "SawyerPlateSlideBackV3Policy",
     "plate-slide-back-side-v3": "SawyerPlateSlideBackSideV3Policy",
+    "coffee-button-v3": "SawyerCoffeeButtonV3Policy",
 }
 
 
