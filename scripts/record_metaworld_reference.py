@@ -145,6 +145,7 @@ ALL_TASKS = [
     "plate-slide-back-v3",
     "plate-slide-back-side-v3",
     "coffee-button-v3",
+    "coffee-pull-v3",
 ]
 
 MAX_PATH = 500

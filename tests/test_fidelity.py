@@ -58,6 +58,7 @@ POLICIES = {
     "plate-slide-back-v3": "SawyerPlateSlideBackV3Policy",
     "plate-slide-back-side-v3": "SawyerPlateSlideBackSideV3Policy",
     "coffee-button-v3": "SawyerCoffeeButtonV3Policy",
+    "coffee-pull-v3": "SawyerCoffeePullV3Policy",
 }
 
 

@@ -104,6 +104,7 @@ class MugEnv(SawyerEnv):
 
     min_object_goal_xy = 0.15  # Meta-World redraws while ||mug_xy - goal_xy|| < 0.15
     hand_init_pos = (0.0, 0.4, 0.2)
+    cone, condim = "pyramidal", 3  # the scene's friction cone and pair condim (envs/scene.py)
 
     def spout_spot(self, obj_init: jax.Array, target: jax.Array) -> jax.Array:
         """The point (3,) under the spout, i.e. the machine's `coffee_goal` site: the goal or the mug's start."""
@@ -111,7 +112,7 @@ class MugEnv(SawyerEnv):
 
     def scene_spec(self):
         pairs = (("table_top", "mugGeom"),) + scene.finger_pairs("mugSide")
-        return scene.SceneSpec(name=self.name, bodies=FREE_MUG + machine_body(), pairs=pairs)
+        return scene.SceneSpec(name=self.name, bodies=FREE_MUG + machine_body(), pairs=pairs, cone=self.cone, condim=self.condim)
 
     def layout(self, rand_vec, settled_qpos):
         obj_init, target = rand_vec[0:3], rand_vec[3:6]
