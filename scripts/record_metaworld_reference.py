@@ -146,6 +146,7 @@ ALL_TASKS = [
     "plate-slide-back-side-v3",
     "coffee-button-v3",
     "coffee-pull-v3",
+    "dial-turn-v3",
 ]
 
 MAX_PATH = 500

@@ -59,6 +59,7 @@ POLICIES = {
     "plate-slide-back-side-v3": "SawyerPlateSlideBackSideV3Policy",
     "coffee-button-v3": "SawyerCoffeeButtonV3Policy",
     "coffee-pull-v3": "SawyerCoffeePullV3Policy",
+    "dial-turn-v3": "SawyerDialTurnV3Policy",
 }
 
 
