@@ -147,6 +147,8 @@ ALL_TASKS = [
     "coffee-button-v3",
     "coffee-pull-v3",
     "dial-turn-v3",
+    "faucet-open-v3",
+    "faucet-close-v3",
 ]
 
 MAX_PATH = 500

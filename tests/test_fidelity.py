@@ -60,6 +60,7 @@ POLICIES = {
     "coffee-button-v3": "SawyerCoffeeButtonV3Policy",
     "coffee-pull-v3": "SawyerCoffeePullV3Policy",
     "dial-turn-v3": "SawyerDialTurnV3Policy",
+    "faucet-open-v3": "SawyerFaucetOpenV3Policy",
 }
 
 

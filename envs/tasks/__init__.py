@@ -39,4 +39,5 @@ from envs.tasks import (  # noqa: F401  (registration order = envs.TASK_NAMES)
     coffee_button,
     coffee_pull,
     dial_turn,
+    faucet_open,
 )
