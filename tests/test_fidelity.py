@@ -61,6 +61,7 @@ POLICIES = {
     "coffee-pull-v3": "SawyerCoffeePullV3Policy",
     "dial-turn-v3": "SawyerDialTurnV3Policy",
     "faucet-open-v3": "SawyerFaucetOpenV3Policy",
+    "faucet-close-v3": "SawyerFaucetCloseV3Policy",
 }
 
 

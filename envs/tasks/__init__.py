@@ -40,4 +40,5 @@ from envs.tasks import (  # noqa: F401  (registration order = envs.TASK_NAMES)
     coffee_pull,
     dial_turn,
     faucet_open,
+    faucet_close,
 )
