@@ -149,6 +149,7 @@ ALL_TASKS = [
     "dial-turn-v3",
     "faucet-open-v3",
     "faucet-close-v3",
+    "hand-insert-v3",
 ]
 
 MAX_PATH = 500

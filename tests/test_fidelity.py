@@ -62,6 +62,7 @@ POLICIES = {
     "dial-turn-v3": "SawyerDialTurnV3Policy",
     "faucet-open-v3": "SawyerFaucetOpenV3Policy",
     "faucet-close-v3": "SawyerFaucetCloseV3Policy",
+    "hand-insert-v3": "SawyerHandInsertV3Policy",
 }
 
 

@@ -41,4 +41,5 @@ from envs.tasks import (  # noqa: F401  (registration order = envs.TASK_NAMES)
     dial_turn,
     faucet_open,
     faucet_close,
+    hand_insert,
 )

@@ -4,22 +4,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from envs import rewards, scene
+from envs.objects.cube import CUBE_BODY, CUBE_TABLE_PAIRS, HOLE_CENTRE
 from envs.sawyer import SawyerEnv
 from envs.registry import register
-
-HOLE_CENTRE = (0.0, 0.84, 0.02)
-
-CUBE_BODY = """
-    <body name="obj" pos="0 0.6 0.02">
-      <freejoint name="objjoint"/>
-      <inertial pos="0 0 0" mass="0.01" diaginertia="100000 100000 100000"/>
-      <geom name="objGeom" type="box" size="0.02 0.02 0.02" rgba="0 0 1 1" contype="0" conaffinity="0"
-            friction="1 0.1 0.002" solref="0.01 1" solimp="0.99 0.99 0.01"/>
-    </body>
-    <site name="goal" pos="0 0.84 0.02" size="0.02" rgba="0 0 0.8 1"/>
-"""
-TABLE_PIECES = ("slab_front", "slab_left", "slab_right", "slab_back", "hole_floor")
-
 
 @register
 class SweepIntoV3(SawyerEnv):
@@ -38,7 +25,7 @@ class SweepIntoV3(SawyerEnv):
     def scene_spec(self):
         # The fingers reach the raised surface (z 0.05 = the mocap floor) and rest on it, as in Meta-World.
         pairs = (
-            tuple((piece, "objGeom") for piece in TABLE_PIECES)
+            CUBE_TABLE_PAIRS
             + scene.finger_pairs("objGeom")
             + scene.finger_pairs("table_top")
         )
