@@ -150,6 +150,7 @@ ALL_TASKS = [
     "faucet-open-v3",
     "faucet-close-v3",
     "hand-insert-v3",
+    "pick-out-of-hole-v3",
 ]
 
 MAX_PATH = 500

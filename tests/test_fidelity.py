@@ -63,6 +63,7 @@ POLICIES = {
     "faucet-open-v3": "SawyerFaucetOpenV3Policy",
     "faucet-close-v3": "SawyerFaucetCloseV3Policy",
     "hand-insert-v3": "SawyerHandInsertV3Policy",
+    "pick-out-of-hole-v3": "SawyerPickOutOfHoleV3Policy",
 }
 
 

@@ -13,16 +13,28 @@ from envs.sawyer import SawyerEnv
 # squeezed the puck ~5 mm deeper per finger and carried it off where Meta-World's slips out (RESULTS §13). Together
 # with the capsule-box fix of envs/collision.py the noisy expert then matches Meta-World step for step.
 CYLINDER_ASSETS = ""
-CYLINDER_BODY = """
+
+
+def cylinder_body(mass: float, diaginertia: float) -> str:
+    """MJCF of the free cylinder `obj` (joint `objjoint`) at Meta-World's MJCF pose (0, 0.6, 0.02).
+
+    Args:
+      mass: kg (reach/push/pick-place: 0.75; pick-out-of-hole: 0.01).
+      diaginertia: its principal moments, all equal, kg m^2 (pick-out-of-hole's 1e5 keeps it upright).
+    """
+    return f"""
     <body name="obj" pos="0 0.6 0.02">
       <freejoint name="objjoint"/>
-      <inertial pos="0 0 0" mass="0.75" diaginertia="8.80012e-04 8.80012e-04 8.80012e-04"/>
+      <inertial pos="0 0 0" mass="{mass:g}" diaginertia="{diaginertia:g} {diaginertia:g} {diaginertia:g}"/>
       <geom name="objGeom" type="cylinder" size="0.02 0.02" rgba="1 0 0 1" contype="0" conaffinity="0"
             friction="1 0.1 0.002" solref="0.01 1" solimp="0.99 0.99 0.01"/>
       <geom name="objSide" type="capsule" size="0.02 0.02" rgba="1 0 0 0" contype="0" conaffinity="0"
             friction="1 0.1 0.002" solref="0.01 1" solimp="0.99 0.99 0.01"/>
     </body>
 """
+
+
+CYLINDER_BODY = cylinder_body(0.75, 8.80012e-04)
 CYLINDER_PAIRS = (("table_top", "objGeom"),) + scene.finger_pairs("objSide")
 
 

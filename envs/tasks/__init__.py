@@ -42,4 +42,5 @@ from envs.tasks import (  # noqa: F401  (registration order = envs.TASK_NAMES)
     faucet_open,
     faucet_close,
     hand_insert,
+    pick_out_of_hole,
 )
