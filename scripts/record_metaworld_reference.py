@@ -151,6 +151,7 @@ ALL_TASKS = [
     "faucet-close-v3",
     "hand-insert-v3",
     "pick-out-of-hole-v3",
+    "pick-place-wall-v3",
 ]
 
 MAX_PATH = 500

@@ -64,6 +64,7 @@ POLICIES = {
     "faucet-close-v3": "SawyerFaucetCloseV3Policy",
     "hand-insert-v3": "SawyerHandInsertV3Policy",
     "pick-out-of-hole-v3": "SawyerPickOutOfHoleV3Policy",
+    "pick-place-wall-v3": "SawyerPickPlaceWallV3Policy",
 }
 
 

@@ -43,4 +43,5 @@ from envs.tasks import (  # noqa: F401  (registration order = envs.TASK_NAMES)
     faucet_close,
     hand_insert,
     pick_out_of_hole,
+    pick_place_wall,
 )
