@@ -145,6 +145,14 @@ ALL_TASKS = [
     "plate-slide-side-v3",
     "plate-slide-back-v3",
     "plate-slide-back-side-v3",
+    "coffee-button-v3",
+    "coffee-pull-v3",
+    "dial-turn-v3",
+    "faucet-open-v3",
+    "faucet-close-v3",
+    "hand-insert-v3",
+    "pick-out-of-hole-v3",
+    "pick-place-wall-v3",
 ]
 
 MAX_PATH = 500

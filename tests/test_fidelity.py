@@ -57,6 +57,14 @@ POLICIES = {
     "plate-slide-side-v3": "SawyerPlateSlideSideV3Policy",
     "plate-slide-back-v3": "SawyerPlateSlideBackV3Policy",
     "plate-slide-back-side-v3": "SawyerPlateSlideBackSideV3Policy",
+    "coffee-button-v3": "SawyerCoffeeButtonV3Policy",
+    "coffee-pull-v3": "SawyerCoffeePullV3Policy",
+    "dial-turn-v3": "SawyerDialTurnV3Policy",
+    "faucet-open-v3": "SawyerFaucetOpenV3Policy",
+    "faucet-close-v3": "SawyerFaucetCloseV3Policy",
+    "hand-insert-v3": "SawyerHandInsertV3Policy",
+    "pick-out-of-hole-v3": "SawyerPickOutOfHoleV3Policy",
+    "pick-place-wall-v3": "SawyerPickPlaceWallV3Policy",
 }
 
 

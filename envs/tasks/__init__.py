@@ -36,4 +36,12 @@ from envs.tasks import (  # noqa: F401  (registration order = envs.TASK_NAMES)
     plate_slide_side,
     plate_slide_back,
     plate_slide_back_side,
+    coffee_button,
+    coffee_pull,
+    dial_turn,
+    faucet_open,
+    faucet_close,
+    hand_insert,
+    pick_out_of_hole,
+    pick_place_wall,
 )
