@@ -32,7 +32,7 @@ MOCAP_LOW = np.array([-0.5, 0.40, 0.05])
 MOCAP_HIGH = np.array([0.5, 1.0, 0.5])
 HAND_OBS_LOW = np.array([-0.525, 0.348, -0.0525])
 HAND_OBS_HIGH = np.array([0.525, 1.025, 0.7])
-FRAME_SIZE = 18  # hand (3) + gripper (1) + object 1 pos/quat (7) + object 2 slots (7, zeros here)
+FRAME_SIZE = 18  # hand (3) + gripper (1) + object 1 pos/quat (7) + object 2 pos/quat (7, zeros in one-object tasks)
 # The robot's joints (envs/assets/sawyer.xml): the arm, then the two finger slides.
 ARM_JOINTS = tuple(f"right_j{i}" for i in range(7))
 FINGER_JOINTS = ("r_close", "l_close")
@@ -49,6 +49,22 @@ def recorded_qpos_address(ref: Mapping[str, np.ndarray], body: str) -> int:
     if len(joints) != 1:
         raise ValueError(f"the recording has {len(joints)} joints on body {body!r}; expected 1")
     return int(joints[0]["qposadr"])
+
+
+def quat_rotate(quat: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Rotates v (..., 3) by the unit quaternion (..., 4) in MuJoCo's (w, x, y, z) order (numpy, host side)."""
+    w, xyz = quat[..., :1], quat[..., 1:]
+    t = 2.0 * np.cross(xyz, v)
+    return v + w * t + np.cross(xyz, t)
+
+
+def recorded_body_point(ref: Mapping[str, np.ndarray], body: str, local) -> np.ndarray:
+    """World position (..., 3) of the point `local` (3,) (m, in `body`'s frame) of a free body, from the
+    qpos of data recorded from Meta-World (e.g. a site Meta-World's reward reads: peg-insert-side's pegHead)."""
+    qpos, joint = ref["qpos"], recorded_qpos_address(ref, body)
+    pos, quat = qpos[..., joint : joint + 3], qpos[..., joint + 3 : joint + 7]
+    quat = quat / np.linalg.norm(quat, axis=-1, keepdims=True)
+    return pos + quat_rotate(quat, np.broadcast_to(np.asarray(local, np.float64), pos.shape))
 
 
 def scipy_quat_from_matrix(mat: jax.Array) -> jax.Array:
@@ -193,6 +209,11 @@ class SawyerEnv:
         """obs[4:7] and obs[7:11]: the observed object point (3,) and its quaternion (4,)."""
         raise NotImplementedError
 
+    def second_object_pose(self, data: mjx.Data) -> tuple[jax.Array, jax.Array]:
+        """obs[11:14] and obs[14:18]: a second observed object's point (3,) and quaternion (4,), as
+        Meta-World's two-object tasks observe (stick-push's thermos, hammer's nail); zeros by default."""
+        return jnp.zeros(3), jnp.zeros(4)
+
     def reward(self, obs: jax.Array, action: jax.Array, live: dict[str, jax.Array], episode: dict[str, jax.Array]) -> tuple[jax.Array, jax.Array]:
         """Meta-World reward v2 and success for one step.
 
@@ -258,11 +279,12 @@ class SawyerEnv:
         }
 
     def frame(self, data: mjx.Data) -> jax.Array:
-        """The unclipped current 18-d frame: hand pos, gripper opening, object pos/quat, zero padding."""
+        """The unclipped current 18-d frame: hand pos, gripper opening, object pos/quat, second object pos/quat."""
         finger_gap = jnp.linalg.norm(data.xpos[self._right_claw] - data.xpos[self._left_claw])
         gripper = jnp.clip(finger_gap / 0.1, 0.0, 1.0)
         obj_pos, obj_quat = self.object_pose(data)
-        return jnp.concatenate([data.xpos[self._hand], gripper[None], obj_pos, obj_quat, jnp.zeros(7)])
+        second_pos, second_quat = self.second_object_pose(data)
+        return jnp.concatenate([data.xpos[self._hand], gripper[None], obj_pos, obj_quat, second_pos, second_quat])
 
     def goal_obs(self, episode: dict[str, jax.Array], goal_observable: jax.Array) -> jax.Array:
         return jnp.where(goal_observable, episode["target_pos"], 0.0)

@@ -144,6 +144,8 @@ ALL_TASKS = [
     "plate-slide-side-v3",
     "plate-slide-back-v3",
     "plate-slide-back-side-v3",
+    "stick-push-v3",
+    "stick-pull-v3",
 ]
 
 MAX_PATH = 500

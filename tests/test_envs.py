@@ -37,8 +37,9 @@ def _check_state(state, tasks, name: str) -> None:
     for hand in (obs[:, 0:3], obs[:, 18:21]):
         assert (hand >= sawyer.HAND_OBS_LOW - 1e-6).all() and (hand <= sawyer.HAND_OBS_HIGH + 1e-6).all()
     assert ((obs[:, 3] >= 0) & (obs[:, 3] <= 1)).all()
-    assert np.all(obs[:, 11:18] == 0) and np.all(obs[:, 29:36] == 0)
     cls = registry.family_class(name)
+    if cls.second_object_pose is sawyer.SawyerEnv.second_object_pose:  # one-object tasks: zero padding
+        assert np.all(obs[:, 11:18] == 0) and np.all(obs[:, 29:36] == 0)
     goal = obs[:, 36:39]
     assert (goal >= np.asarray(cls.goal_low) - 1e-6).all() and (goal <= np.asarray(cls.goal_high) + 1e-6).all()
     success = np.asarray(state.info["success"])

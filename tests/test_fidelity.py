@@ -57,6 +57,8 @@ POLICIES = {
     "plate-slide-side-v3": "SawyerPlateSlideSideV3Policy",
     "plate-slide-back-v3": "SawyerPlateSlideBackV3Policy",
     "plate-slide-back-side-v3": "SawyerPlateSlideBackSideV3Policy",
+    "stick-push-v3": "SawyerStickPushV3Policy",
+    "stick-pull-v3": "SawyerStickPullV3Policy",
 }
 
 
@@ -109,6 +111,7 @@ def test_reset_places_objects_and_goal_like_metaworld(name):
     obs = np.asarray(state.obs)
     np.testing.assert_allclose(obs[:, 0:3], ref["reset_obs"][:, 0:3], atol=2e-3)  # settled hand (2 mm)
     np.testing.assert_allclose(obs[:, 4:7], ref["reset_obs"][:, 4:7], atol=2e-3)  # object point
+    np.testing.assert_allclose(obs[:, 11:14], ref["reset_obs"][:, 11:14], atol=2e-3)  # second object (or zeros)
     np.testing.assert_allclose(obs[:, 36:39], ref["reset_obs"][:, 36:39], atol=2e-3)  # goal
     np.testing.assert_allclose(np.asarray(state.info["episode"]["target_pos"]), ref["target_pos"], atol=2e-3)
 

@@ -36,4 +36,6 @@ from envs.tasks import (  # noqa: F401  (registration order = envs.TASK_NAMES)
     plate_slide_side,
     plate_slide_back,
     plate_slide_back_side,
+    stick_push,
+    stick_pull,
 )

@@ -12,7 +12,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from envs import rewards, scene
-from envs.sawyer import SawyerEnv, recorded_qpos_address, scipy_quat_from_matrix
+from envs.sawyer import SawyerEnv, quat_rotate, recorded_body_point, scipy_quat_from_matrix
 from envs.registry import register
 
 TARGET_RADIUS = 0.07
@@ -52,13 +52,6 @@ PEG_BODIES = f"""
 HOLE_GEOMS = ("hole_below", "hole_left", "hole_right", "hole_above")
 
 
-def _quat_rotate(quat, v):
-    """Rotates v (..., 3) by the unit quaternion (..., 4) in MuJoCo's (w, x, y, z) order (numpy)."""
-    w, xyz = quat[..., :1], quat[..., 1:]
-    t = 2.0 * np.cross(xyz, v)
-    return v + w * t + np.cross(xyz, t)
-
-
 @register
 class PegInsertSideV3(SawyerEnv):
     name = "peg-insert-side-v3"
@@ -79,7 +72,7 @@ class PegInsertSideV3(SawyerEnv):
         qpos = settled_qpos.at[joint : joint + 3].set(peg)  # orientation kept (the settled one)
         # Meta-World reads pegHead before moving the peg: the settled default pose, the same for every task.
         settled = self.settled.qpos
-        head_init = settled[joint : joint + 3] + _quat_rotate(settled[joint + 3 : joint + 7], HEAD_LOCAL)
+        head_init = settled[joint : joint + 3] + quat_rotate(settled[joint + 3 : joint + 7], HEAD_LOCAL)
         episode = {
             "target_pos": box + jnp.array(GOAL_OFFSET),
             "obj_init_pos": peg,
@@ -95,10 +88,7 @@ class PegInsertSideV3(SawyerEnv):
         return {"peg_head": data.site_xpos[self.mj_model.site("pegHead").id]}
 
     def reference_live(self, ref):
-        qpos, joint = ref["qpos"], recorded_qpos_address(ref, "peg")
-        pos, quat = qpos[..., joint : joint + 3], qpos[..., joint + 3 : joint + 7]
-        quat = quat / np.linalg.norm(quat, axis=-1, keepdims=True)
-        return {"peg_head": pos + _quat_rotate(quat, np.broadcast_to(HEAD_LOCAL, pos.shape))}
+        return {"peg_head": recorded_body_point(ref, "peg", HEAD_LOCAL)}
 
     def reward(self, obs, action, live, episode):
         obj, tcp, head, target, obj_init = obs[4:7], live["tcp"], live["peg_head"], episode["target_pos"], episode["obj_init_pos"]
