@@ -146,6 +146,7 @@ ALL_TASKS = [
     "plate-slide-back-side-v3",
     "stick-push-v3",
     "stick-pull-v3",
+    "hammer-v3",
 ]
 
 MAX_PATH = 500

@@ -59,6 +59,7 @@ POLICIES = {
     "plate-slide-back-side-v3": "SawyerPlateSlideBackSideV3Policy",
     "stick-push-v3": "SawyerStickPushV3Policy",
     "stick-pull-v3": "SawyerStickPullV3Policy",
+    "hammer-v3": "SawyerHammerV3Policy",
 }
 
 

@@ -38,4 +38,5 @@ from envs.tasks import (  # noqa: F401  (registration order = envs.TASK_NAMES)
     plate_slide_back_side,
     stick_push,
     stick_pull,
+    hammer,
 )
