@@ -102,6 +102,7 @@ class SawyerEnv:
       hand_init_pos: (3,) settle target of the hand.
       min_object_goal_xy: Meta-World's rejection threshold between rand[0:2] and rand[3:5] (0: none).
       mocap_low: (3,) lower bound of the mocap target (Meta-World's hand_low; lever-pull lowers z).
+      settle_steps: env steps of the reset's settle (Meta-World's 50; box-close's reset steps once more).
       episode_length: steps until `truncation` (Meta-World's max_path_length, 500).
 
     Instance attribute `impl`: "jax" or "warp", the physics implementation it was built for.
@@ -115,6 +116,7 @@ class SawyerEnv:
     hand_init_pos: ClassVar[tuple[float, float, float]] = (0.0, 0.6, 0.2)
     min_object_goal_xy: ClassVar[float] = 0.0
     mocap_low: ClassVar[tuple[float, float, float]] = tuple(MOCAP_LOW)
+    settle_steps: ClassVar[int] = scene.SETTLE_STEPS  # env steps of the reset's settle (`scene.settle`)
 
     observation_size = OBS_SIZE
     action_size = ACTION_SIZE
@@ -136,7 +138,7 @@ class SawyerEnv:
             self.mjx_model = self._warp.model
         else:
             self.mjx_model = mjx.put_model(self.mj_model)
-        self.settled = scene.settle(self.mj_model, self.hand_init_pos)
+        self.settled = scene.settle(self.mj_model, self.hand_init_pos, self.settle_steps)
         ids = self.mj_model
         joints = [ids.joint(j) for j in range(ids.njnt)]
         self._qpos_address = {j.name: int(j.qposadr[0]) for j in joints if j.name}

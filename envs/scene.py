@@ -204,7 +204,7 @@ class SettledState:
     hand: np.ndarray
 
 
-def settle(model: mujoco.MjModel, hand_init_pos: Sequence[float]) -> SettledState:
+def settle(model: mujoco.MjModel, hand_init_pos: Sequence[float], steps: int = SETTLE_STEPS) -> SettledState:
     """Runs `_reset_hand` from qpos0 with MuJoCo (C) on the same model MJX uses.
 
     Meta-World settles the arm for 50 steps (gripper open) on every reset, starting from qpos0. The
@@ -216,10 +216,11 @@ def settle(model: mujoco.MjModel, hand_init_pos: Sequence[float]) -> SettledStat
     Args:
       model: the task's compiled scene (fixtures at their MJCF default positions).
       hand_init_pos: (3,) mocap target of the settle, metres.
+      steps: env steps of the settle (Meta-World's SETTLE_STEPS; box-close steps once more after it).
     """
     data = mujoco.MjData(model)
     mocap = model.body("mocap").mocapid[0]
-    for _ in range(SETTLE_STEPS):
+    for _ in range(steps):
         data.mocap_pos[mocap] = hand_init_pos
         data.mocap_quat[mocap] = MOCAP_QUAT
         data.ctrl[:] = (-1.0, 1.0)

@@ -147,6 +147,7 @@ ALL_TASKS = [
     "stick-push-v3",
     "stick-pull-v3",
     "hammer-v3",
+    "box-close-v3",
 ]
 
 MAX_PATH = 500

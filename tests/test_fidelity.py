@@ -60,6 +60,7 @@ POLICIES = {
     "stick-push-v3": "SawyerStickPushV3Policy",
     "stick-pull-v3": "SawyerStickPullV3Policy",
     "hammer-v3": "SawyerHammerV3Policy",
+    "box-close-v3": "SawyerBoxCloseV3Policy",
 }
 
 

@@ -39,4 +39,5 @@ from envs.tasks import (  # noqa: F401  (registration order = envs.TASK_NAMES)
     stick_push,
     stick_pull,
     hammer,
+    box_close,
 )
