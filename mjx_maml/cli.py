@@ -27,7 +27,7 @@ META_WORLD_TASKS: tuple[str, ...] = (
     "window-close-v3", "button-press-wall-v3", "button-press-topdown-wall-v3", "reach-wall-v3", "push-wall-v3",
     "handle-press-v3", "handle-press-side-v3", "handle-pull-side-v3", "push-back-v3",
     "plate-slide-v3", "plate-slide-side-v3", "plate-slide-back-v3", "plate-slide-back-side-v3",
-    "stick-push-v3", "stick-pull-v3", "hammer-v3", "box-close-v3",
+    "stick-push-v3", "stick-pull-v3", "hammer-v3", "box-close-v3", "bin-picking-v3",
 )
 # `envs.task_sets.get` names, one line each (tests/test_faults.py checks them against the envs).
 TASK_SETS: dict[str, str] = {

@@ -148,6 +148,7 @@ ALL_TASKS = [
     "stick-pull-v3",
     "hammer-v3",
     "box-close-v3",
+    "bin-picking-v3",
 ]
 
 MAX_PATH = 500

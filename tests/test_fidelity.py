@@ -61,6 +61,7 @@ POLICIES = {
     "stick-pull-v3": "SawyerStickPullV3Policy",
     "hammer-v3": "SawyerHammerV3Policy",
     "box-close-v3": "SawyerBoxCloseV3Policy",
+    "bin-picking-v3": "SawyerBinPickingV3Policy",
 }
 
 

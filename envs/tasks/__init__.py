@@ -40,4 +40,5 @@ from envs.tasks import (  # noqa: F401  (registration order = envs.TASK_NAMES)
     stick_pull,
     hammer,
     box_close,
+    bin_picking,
 )

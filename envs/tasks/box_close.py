@@ -14,6 +14,7 @@ lid on 1-16 steps. The pairs: table-plate, fingers-bar, and the plate against th
 import jax.numpy as jnp
 
 from envs import rewards, scene
+from envs.objects.bin import open_box_geoms
 from envs.registry import register
 from envs.sawyer import SawyerEnv
 
@@ -30,21 +31,16 @@ LIFTED_Z = 0.04  # the 0.2 bonus for a handle point above z 0.04
 LIFT_WEIGHT, PLACE_WEIGHT = 0.2, 0.8
 LID_Z = 0.02  # init_config obj_init_pos z: the lid's frame (`boxbodytop`) height at reset
 
-# Meta-World's classes: `box_col` (the box: condim 3) and `top_col` (the lid: condim 4), both solref
-# (0.01, 1), solimp (0.99, 0.99, 0.01), default friction; the lid's meshes have MuJoCo's defaults, but
-# the boxes and capsules inside them carry most contacts, so the plate's hull box gets `top_col`'s.
+# Meta-World's `top_col` class (the lid: condim 4, solref (0.01, 1), solimp (0.99, 0.99, 0.01), default
+# friction); the lid's meshes have MuJoCo's defaults, but the boxes and capsules inside them carry most
+# contacts, so the plate's hull box gets `top_col`'s. The box is envs/objects/bin.py's.
 HANDLE_RADIUS = 0.008 + 0.001  # the bar capsule's radius plus the pads' and claws' margin
 _COL = 'friction="1 0.005 0.0001" solref="0.01 1" solimp="0.99 0.99 0.01" contype="0" conaffinity="0"'
-_VIS = 'contype="0" conaffinity="0" rgba=".55 .4 .25 1"'
 BOX_BODIES = f"""
     <body name="boxbody" pos="0 0.8 0">
       <body name="box">
         <inertial pos="0 0 0.025" quat="0 0.707106781 0 0.707106781" mass="0.15" diaginertia="0.001646 0.00089325 0.00085525"/>
-        <geom name="box_front" type="box" pos="0 -0.095 0.03" size="0.1 0.005 0.03" rgba=".55 .4 .25 1" {_COL}/>
-        <geom name="box_back" type="box" pos="0 0.095 0.03" size="0.1 0.005 0.03" rgba=".55 .4 .25 1" {_COL}/>
-        <geom type="box" pos="0.095 0 0.03" size="0.005 0.09 0.03" {_VIS}/>
-        <geom type="box" pos="-0.095 0 0.03" size="0.005 0.09 0.03" {_VIS}/>
-        <geom type="box" pos="0 0 0.005" size="0.1 0.1 0.005" {_VIS}/>
+        {open_box_geoms("box", ("front", "back"), ".55 .4 .25 1")}
       </body>
     </body>
     <body name="boxbodytop" pos="0 0.8 0" quat="0.707106781 0 0 0.707106781">
