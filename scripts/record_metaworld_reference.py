@@ -149,6 +149,7 @@ ALL_TASKS = [
     "hammer-v3",
     "box-close-v3",
     "bin-picking-v3",
+    "peg-unplug-side-v3",
 ]
 
 MAX_PATH = 500

@@ -62,6 +62,7 @@ POLICIES = {
     "hammer-v3": "SawyerHammerV3Policy",
     "box-close-v3": "SawyerBoxCloseV3Policy",
     "bin-picking-v3": "SawyerBinPickingV3Policy",
+    "peg-unplug-side-v3": "SawyerPegUnplugSideV3Policy",
 }
 
 

@@ -41,4 +41,5 @@ from envs.tasks import (  # noqa: F401  (registration order = envs.TASK_NAMES)
     hammer,
     box_close,
     bin_picking,
+    peg_unplug_side,
 )
