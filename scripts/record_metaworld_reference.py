@@ -150,6 +150,7 @@ ALL_TASKS = [
     "box-close-v3",
     "bin-picking-v3",
     "peg-unplug-side-v3",
+    "assembly-v3",
 ]
 
 MAX_PATH = 500

@@ -63,6 +63,7 @@ POLICIES = {
     "box-close-v3": "SawyerBoxCloseV3Policy",
     "bin-picking-v3": "SawyerBinPickingV3Policy",
     "peg-unplug-side-v3": "SawyerPegUnplugSideV3Policy",
+    "assembly-v3": "SawyerAssemblyV3Policy",
 }
 
 

@@ -42,4 +42,5 @@ from envs.tasks import (  # noqa: F401  (registration order = envs.TASK_NAMES)
     box_close,
     bin_picking,
     peg_unplug_side,
+    assembly,
 )
