@@ -1,4 +1,4 @@
-"""The wrench (a ring nut on a handle) and the peg that assembly and disassemble share (`sawyer_assembly_peg.xml`).
+"""The wrench (a ring nut on a handle) and the peg of `sawyer_assembly_peg.xml` (assembly; disassemble's scene too).
 
 The wrench is a free body (`RoundNut`, turned 90 deg about z) whose ring is Meta-World's octagon of eight
 capsules (r 1.9 cm) around a 9.6 cm circle, with a handle (a box, where the fingers grip, and a cylinder
