@@ -93,7 +93,8 @@ class SceneSpec:
     Attributes:
       name: model name (the task name).
       bodies: MJCF of the task's world bodies; fixtures that a task variant moves are `mocap="true"`.
-      pairs: (geom1, geom2) names that may touch; geoms must have contype/conaffinity 0.
+      pairs: (geom1, geom2) names that may touch, or (geom1, geom2, condim) to override `condim` for that pair;
+        geoms must have contype/conaffinity 0.
       table: "basic" (surface z = 0) or "hole" (sweep-into's table, surface z = 0.05).
       assets: MJCF `<asset>` children (meshes).
       cone: the friction cone, "pyramidal" (default, cheaper) or "elliptic" (Meta-World's).
@@ -102,7 +103,7 @@ class SceneSpec:
 
     name: str
     bodies: str
-    pairs: tuple[tuple[str, str], ...]
+    pairs: tuple[tuple[str, str] | tuple[str, str, int], ...]
     table: str = "basic"
     assets: str = ""
     cone: str = "pyramidal"
@@ -176,11 +177,11 @@ def _mixed_pair(model: mujoco.MjModel, name1: str, name2: str, condim: int = 3) 
 def build_model(spec: SceneSpec) -> mujoco.MjModel:
     """Compiles the task scene (cached per spec). The model is MJX-ready (`mjx.put_model`)."""
     bare = mujoco.MjModel.from_xml_string(_scene_xml(spec, ""))
-    for name in {n for pair in spec.pairs for n in pair}:
+    for name in {n for pair in spec.pairs for n in pair[:2]}:
         geom = bare.geom(name)
         if geom.contype[0] or geom.conaffinity[0]:
             raise ValueError(f"geom {name!r} of {spec.name} must have contype=conaffinity=0 (pairs only)")
-    contact = "".join(_mixed_pair(bare, a, b, spec.condim) for a, b in spec.pairs)
+    contact = "".join(_mixed_pair(bare, pair[0], pair[1], pair[2] if len(pair) > 2 else spec.condim) for pair in spec.pairs)
     return mujoco.MjModel.from_xml_string(_scene_xml(spec, contact))
 
 

@@ -151,6 +151,7 @@ ALL_TASKS = [
     "bin-picking-v3",
     "peg-unplug-side-v3",
     "assembly-v3",
+    "soccer-v3",
 ]
 
 MAX_PATH = 500

@@ -64,6 +64,7 @@ POLICIES = {
     "bin-picking-v3": "SawyerBinPickingV3Policy",
     "peg-unplug-side-v3": "SawyerPegUnplugSideV3Policy",
     "assembly-v3": "SawyerAssemblyV3Policy",
+    "soccer-v3": "SawyerSoccerV3Policy",
 }
 
 

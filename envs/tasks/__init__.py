@@ -43,4 +43,5 @@ from envs.tasks import (  # noqa: F401  (registration order = envs.TASK_NAMES)
     bin_picking,
     peg_unplug_side,
     assembly,
+    soccer,
 )

@@ -11,6 +11,7 @@ retaining walls), so the hand and fingers have no pair with the hoop; its pole i
 import jax.numpy as jnp
 
 from envs import rewards, scene
+from envs.objects.table_walls import WALL_PLANES, wall_pairs
 from envs.sawyer import SawyerEnv
 from envs.registry import register
 
@@ -20,16 +21,7 @@ HOOP_OFFSET = (0.0, -0.083, 0.25)  # goal site (rim centre) = basket_goal + this
 TARGET_Z = 0.3  # the reward's target: 5 cm above the rim
 
 _COL = 'contype="0" conaffinity="0" friction="1 0.005 0.0001" solref="0.01 1" solimp="0.99 0.99 0.01"'
-# The table's retaining walls (the scene's visual boxes) as the half-spaces of their inner faces: a ball
-# dropped from the grasp rolls without rolling friction, and Meta-World's walls stop it on the table.
-_WALL = 'type="plane" size="0.7 0.06 0.01" rgba="0 0 0 0" contype="0" conaffinity="0" friction="1 0.005 0.0001" solref="0.02 1" solimp="0.9 0.95 0.001"'
-WALLS = f"""
-    <geom name="wall_front" pos="0 0.22 0.06" zaxis="0 1 0" {_WALL}/>
-    <geom name="wall_back" pos="0 0.98 0.06" zaxis="0 -1 0" {_WALL}/>
-    <geom name="wall_left" pos="-0.68 0.6 0.06" zaxis="1 0 0" {_WALL}/>
-    <geom name="wall_right" pos="0.68 0.6 0.06" zaxis="-1 0 0" {_WALL}/>
-"""
-BASKETBALL_BODIES = WALLS + f"""
+BASKETBALL_BODIES = WALL_PLANES + f"""
     <body name="bsktball" pos="0 0.6 0.03">
       <freejoint name="objjoint"/>
       <inertial pos="0 0 0" mass="0.1" diaginertia="3.6e-05 3.6e-05 3.6e-05"/>
@@ -63,7 +55,7 @@ class BasketballV3(SawyerEnv):
 
     def scene_spec(self):
         pairs = (("table_top", "objGeom"),) + scene.finger_pairs("objGeom") + tuple(("objGeom", g) for g in HOOP_GEOMS)
-        pairs += tuple((wall, "objGeom") for wall in ("wall_front", "wall_back", "wall_left", "wall_right"))
+        pairs += wall_pairs("objGeom")
         return scene.SceneSpec(name=self.name, bodies=BASKETBALL_BODIES, pairs=pairs)
 
     def layout(self, rand_vec, settled_qpos):
