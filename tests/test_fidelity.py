@@ -292,3 +292,42 @@ def test_noisy_expert_success_matches_recorded_metaworld(get_family_env, key):
         f"{key}: ours {rate:.0%} (first-success steps {first.tolist()}), Meta-World {ref['success_rate']:.0%} "
         f"({ref['first_success_steps']})"
     )
+
+
+def test_stick_push_touching_matches_recorded_metaworld():
+    """stick-push's success needs both pads touching the stick (Meta-World's `touching_main_object`); ours is a
+    box-overlap test (envs/tasks/stick_push.py). Our model's kinematics at each recorded Meta-World qpos must
+    give Meta-World's contact state on every recorded step where success reads it: there (gripper open, stick
+    lifted) the recorded grasp_success is exactly the touching."""
+    import mujoco
+
+    from envs import scene, sawyer
+    from envs.objects.stick import boxes_overlap
+    from envs.tasks.stick_push import PAD_MARGIN
+
+    name = "stick-push-v3"
+    ref, env = reference(name), envs.make(name)
+    model, data = env.mj_model, mujoco.MjData(env.mj_model)
+    recorded = {j["name"]: j["qposadr"] for j in json.loads(str(ref["meta"]))["joints"] if j["name"]}
+    hinges = [*sawyer.ARM_JOINTS, *sawyer.FINGER_JOINTS, "obj_slidex", "obj_slidey"]
+    stick, recorded_stick = env.qpos_address("stickjoint"), sawyer.recorded_qpos_address(ref, "stick")
+    geoms = [model.geom(g).id for g in (*scene.FINGER_GEOMS, "objGeom")]
+    poses = []
+    for qpos in ref["qpos"].reshape(-1, ref["qpos"].shape[-1]):
+        for joint in hinges:
+            data.qpos[env.qpos_address(joint)] = qpos[recorded[joint]]
+        data.qpos[stick : stick + 7] = qpos[recorded_stick : recorded_stick + 7]
+        mujoco.mj_kinematics(model, data)
+        poses.append((data.geom_xpos[geoms].copy(), data.geom_xmat[geoms].reshape(-1, 3, 3).copy()))
+    pos, mat = (jnp.asarray(np.stack(p), jnp.float32) for p in zip(*poses))
+    size = jnp.asarray(model.geom_size[geoms], jnp.float32)
+
+    def touching(pos, mat):
+        return boxes_overlap(pos[0], mat[0], size[0], pos[2], mat[2], size[2] + PAD_MARGIN) & boxes_overlap(
+            pos[1], mat[1], size[1], pos[2], mat[2], size[2] + PAD_MARGIN
+        )
+
+    ours = np.asarray(jax.jit(jax.vmap(touching))(pos, mat)).reshape(ref["qpos"].shape[:2])
+    read = (ref["obs"][..., 3] > 0) & (ref["obs"][..., 6] - 0.01 > ref["stick_init_pos"][:, None, 2])
+    assert read.sum() >= 100, f"only {read.sum()} recorded steps where success reads touching"
+    np.testing.assert_array_equal(ours[read], ref["info_grasp_success"][read] > 0)

@@ -3,7 +3,8 @@
 Measured in Meta-World under the scripted policy (3 episodes): the fingers and the table touch the stick,
 the stick touches the thermos body (about 6 steps per episode) and the hand touches it too (3-4 steps,
 while pushing): those are the pairs. Success also needs both pads touching the stick
-(`touching_main_object`); here: both finger boxes overlap the stick's box (`live_extra`).
+(`touching_main_object`); here: both finger boxes overlap the stick's box grown by the pads' 1 mm margin
+(`live_extra`; tests/test_fidelity.py checks it on the recorded states).
 """
 
 import jax.numpy as jnp
@@ -15,6 +16,7 @@ from envs.registry import register
 
 TARGET_RADIUS = 0.12  # compute_reward's _TARGET_RADIUS; also the success radius of the thermos
 STICK_GRASP_OFFSET = (0.015, 0.0, 0.0)  # the reward's stick point: obs[4:7] + this
+PAD_MARGIN = 0.001  # Meta-World's pads touch (with force) from 1 mm away: their geom margin
 
 
 @register
@@ -33,14 +35,16 @@ class StickPushV3(StickEnv):
         return self.stick_layout(rand_vec, settled_qpos, INSERTION[2])
 
     def live_extra(self, data):
-        """`touching`: both fingers' boxes overlap the stick's (Meta-World: both pads push on objGeom)."""
+        """`touching`: both fingers' boxes overlap the stick's grown by PAD_MARGIN (Meta-World: both pads push
+        on objGeom). On Meta-World's 200 recorded steps where success reads it, this equals Meta-World's
+        contact state on all 200 (199 without the margin; docs/tasks.md)."""
         stick = self.mj_model.geom("objGeom").id
         size = jnp.asarray(self.mj_model.geom_size, jnp.float32)
         mats = data.geom_xmat.reshape(-1, 3, 3)
 
         def overlaps(finger):
             g = self.mj_model.geom(finger).id
-            return boxes_overlap(data.geom_xpos[g], mats[g], size[g], data.geom_xpos[stick], mats[stick], size[stick])
+            return boxes_overlap(data.geom_xpos[g], mats[g], size[g], data.geom_xpos[stick], mats[stick], size[stick] + PAD_MARGIN)
 
         return {"touching": jnp.all(jnp.array([overlaps(f) for f in scene.FINGER_GEOMS]))}
 
