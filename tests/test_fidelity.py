@@ -301,7 +301,7 @@ def test_stick_push_touching_matches_recorded_metaworld():
     lifted) the recorded grasp_success is exactly the touching."""
     import mujoco
 
-    from envs import scene, sawyer
+    from envs import sawyer, scene
     from envs.objects.stick import boxes_overlap
     from envs.tasks.stick_push import PAD_MARGIN
 

@@ -26,7 +26,7 @@ def open_box_geoms(prefix: str, colliding: tuple[str, ...], rgba: str) -> str:
     unknown = set(colliding) - set(OPEN_BOX_PARTS)
     if unknown:
         raise ValueError(f"unknown open-box parts {sorted(unknown)}; the parts: {', '.join(OPEN_BOX_PARTS)}")
-    fmt = lambda v: " ".join(f"{x:g}" for x in v)  # noqa: E731
+    fmt = lambda v: " ".join(f"{x:g}" for x in v)
     geoms = []
     for part, (pos, size) in OPEN_BOX_PARTS.items():
         attrs = f'name="{prefix}_{part}" {_COL}' if part in colliding else 'contype="0" conaffinity="0"'
