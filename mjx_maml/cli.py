@@ -29,6 +29,8 @@ META_WORLD_TASKS: tuple[str, ...] = (
     "plate-slide-v3", "plate-slide-side-v3", "plate-slide-back-v3", "plate-slide-back-side-v3",
     "coffee-button-v3", "coffee-pull-v3", "dial-turn-v3", "faucet-open-v3", "faucet-close-v3", "hand-insert-v3", "pick-out-of-hole-v3",
     "pick-place-wall-v3",
+    "stick-push-v3", "stick-pull-v3", "hammer-v3", "box-close-v3", "bin-picking-v3",
+    "peg-unplug-side-v3", "assembly-v3", "soccer-v3",
 )
 # `envs.impls.CHOICES`, the envs' physics a command may ask for (tests/test_faults.py checks the two agree).
 IMPL_CHOICES: tuple[str, ...] = ("jax", "warp", "auto")

@@ -153,6 +153,14 @@ ALL_TASKS = [
     "hand-insert-v3",
     "pick-out-of-hole-v3",
     "pick-place-wall-v3",
+    "stick-push-v3",
+    "stick-pull-v3",
+    "hammer-v3",
+    "box-close-v3",
+    "bin-picking-v3",
+    "peg-unplug-side-v3",
+    "assembly-v3",
+    "soccer-v3",
 ]
 
 MAX_PATH = 500

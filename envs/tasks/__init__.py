@@ -44,4 +44,12 @@ from envs.tasks import (  # noqa: F401  (registration order = envs.TASK_NAMES)
     hand_insert,
     pick_out_of_hole,
     pick_place_wall,
+    stick_push,
+    stick_pull,
+    hammer,
+    box_close,
+    bin_picking,
+    peg_unplug_side,
+    assembly,
+    soccer,
 )
