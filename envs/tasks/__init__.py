@@ -44,4 +44,5 @@ from envs.tasks import (  # noqa: F401  (registration order = envs.TASK_NAMES)
     hand_insert,
     pick_out_of_hole,
     pick_place_wall,
+    door_lock,
 )
