@@ -28,7 +28,7 @@ META_WORLD_TASKS: tuple[str, ...] = (
     "handle-press-v3", "handle-press-side-v3", "handle-pull-side-v3", "push-back-v3",
     "plate-slide-v3", "plate-slide-side-v3", "plate-slide-back-v3", "plate-slide-back-side-v3",
     "coffee-button-v3", "coffee-pull-v3", "dial-turn-v3", "faucet-open-v3", "faucet-close-v3", "hand-insert-v3", "pick-out-of-hole-v3",
-    "pick-place-wall-v3", "door-lock-v3",
+    "pick-place-wall-v3", "door-lock-v3", "door-unlock-v3",
 )
 # `envs.task_sets.get` names, one line each (tests/test_faults.py checks them against the envs).
 TASK_SETS: dict[str, str] = {

@@ -66,6 +66,7 @@ POLICIES = {
     "pick-out-of-hole-v3": "SawyerPickOutOfHoleV3Policy",
     "pick-place-wall-v3": "SawyerPickPlaceWallV3Policy",
     "door-lock-v3": "SawyerDoorLockV3Policy",
+    "door-unlock-v3": "SawyerDoorUnlockV3Policy",
 }
 
 
@@ -90,7 +91,7 @@ def recorded_task_vectors(key: str) -> np.ndarray:
 # docs/tasks.md, door-lock-v3 "Reset"). Our reset reuses one contact-free settle per family, so the settled
 # hand matches Meta-World's within 2 mm only where Meta-World's settle touched nothing; on the episodes where
 # it touched, the hand is held to the bound measured on the recorded episodes (m).
-SETTLE_TOUCHED_HAND_BOUND = {"door-lock-v3": 23.0e-3}
+SETTLE_TOUCHED_HAND_BOUND = {"door-lock-v3": 23.0e-3, "door-unlock-v3": 23.8e-3}
 # Meta-World's settle touched nothing <=> its init_tcp (the tcp right after `_reset_hand`) is that of its
 # contact-free settle to the same hand_init_pos (reach-v3's in settle.json): equal to < 0.1 um on the 30
 # untouched of door-lock's first 50 MT1 tasks, while the slightest touch moves it by 5.6 um (m).

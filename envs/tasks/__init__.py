@@ -45,4 +45,5 @@ from envs.tasks import (  # noqa: F401  (registration order = envs.TASK_NAMES)
     pick_out_of_hole,
     pick_place_wall,
     door_lock,
+    door_unlock,
 )
