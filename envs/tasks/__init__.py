@@ -52,4 +52,6 @@ from envs.tasks import (  # noqa: F401  (registration order = envs.TASK_NAMES)
     peg_unplug_side,
     assembly,
     soccer,
+    door_lock,
+    door_unlock,
 )
