@@ -28,7 +28,7 @@ META_WORLD_TASKS: tuple[str, ...] = (
     "handle-press-v3", "handle-press-side-v3", "handle-pull-side-v3", "push-back-v3",
     "plate-slide-v3", "plate-slide-side-v3", "plate-slide-back-v3", "plate-slide-back-side-v3",
     "stick-push-v3", "stick-pull-v3", "hammer-v3", "box-close-v3", "bin-picking-v3",
-    "peg-unplug-side-v3", "assembly-v3", "soccer-v3",
+    "peg-unplug-side-v3", "assembly-v3", "soccer-v3", "disassemble-v3",
 )
 # `envs.task_sets.get` names, one line each (tests/test_faults.py checks them against the envs).
 TASK_SETS: dict[str, str] = {

@@ -152,6 +152,7 @@ ALL_TASKS = [
     "peg-unplug-side-v3",
     "assembly-v3",
     "soccer-v3",
+    "disassemble-v3",
 ]
 
 MAX_PATH = 500

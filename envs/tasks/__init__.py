@@ -44,4 +44,5 @@ from envs.tasks import (  # noqa: F401  (registration order = envs.TASK_NAMES)
     peg_unplug_side,
     assembly,
     soccer,
+    disassemble,
 )
