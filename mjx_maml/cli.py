@@ -30,7 +30,7 @@ META_WORLD_TASKS: tuple[str, ...] = (
     "coffee-button-v3", "coffee-pull-v3", "dial-turn-v3", "faucet-open-v3", "faucet-close-v3", "hand-insert-v3", "pick-out-of-hole-v3",
     "pick-place-wall-v3",
     "stick-push-v3", "stick-pull-v3", "hammer-v3", "box-close-v3", "bin-picking-v3",
-    "peg-unplug-side-v3", "assembly-v3", "soccer-v3", "door-lock-v3", "door-unlock-v3",
+    "peg-unplug-side-v3", "assembly-v3", "soccer-v3", "door-lock-v3", "door-unlock-v3", "disassemble-v3",
 )
 # `envs.impls.CHOICES`, the envs' physics a command may ask for (tests/test_faults.py checks the two agree).
 IMPL_CHOICES: tuple[str, ...] = ("jax", "warp", "auto")
@@ -41,10 +41,10 @@ TASK_SETS: dict[str, str] = {
     "ML10": "Meta-World ML10: 10 train families, 5 unseen test families, goal hidden",
     "MT10": "Meta-World MT10: 10 families, goal observable (tested on the train goals)",
     "PAPER": "the paper's: 10 train families; test push, handle-pull (new goals), drawer-close, sweep-into",
-    "ML25": "Meta-World ML25: 25 train families, 5 test families (basketball in both), goal hidden (not available yet: families missing)",
-    "MT25": "Meta-World MT25: 25 families, goal observable (tested on the train goals) (not available yet: families missing)",
-    "ML45": "Meta-World ML45: 45 train families, 5 unseen test families, goal hidden (not available yet: families missing)",
-    "MT50": "Meta-World MT50: all 50 families, goal observable (tested on the train goals) (not available yet: families missing)",
+    "ML25": "Meta-World ML25: 25 train families, 5 test families (basketball in both), goal hidden",
+    "MT25": "Meta-World MT25: 25 families, goal observable (tested on the train goals)",
+    "ML45": "Meta-World ML45: 45 train families, 5 unseen test families, goal hidden",
+    "MT50": "Meta-World MT50: all 50 families, goal observable (tested on the train goals)",
 }
 EXTENSIONS_NOTE = "more task sets and task families come from the modules named in --imports (e.g. tests.pointmass: test:pointmass)"
 

@@ -10,7 +10,9 @@ such as examples/battery_removal.py, imported here for that reason) is skipped w
 
 from __future__ import annotations
 
+import dataclasses
 import json
+from collections.abc import Callable
 from pathlib import Path
 
 import jax
@@ -75,6 +77,7 @@ POLICIES = {
     "soccer-v3": "SawyerSoccerV3Policy",
     "door-lock-v3": "SawyerDoorLockV3Policy",
     "door-unlock-v3": "SawyerDoorUnlockV3Policy",
+    "disassemble-v3": "SawyerDisassembleV3Policy",
 }
 
 
@@ -95,20 +98,25 @@ def recorded_task_vectors(key: str) -> np.ndarray:
         return sets[key]
 
 
-# Families whose reset settle Meta-World's left claw can knock against the task's fixture (the lock lever:
-# docs/tasks.md, door-lock-v3 "Reset"). Our reset reuses one contact-free settle per family, so the settled
-# hand matches Meta-World's within 2 mm only where Meta-World's settle touched nothing; on the episodes where
-# it touched, the hand is held to the bound measured on the recorded episodes (m).
-SETTLE_TOUCHED_HAND_BOUND = {"door-lock-v3": 23.0e-3, "door-unlock-v3": 23.8e-3}
-# Meta-World's settle touched nothing <=> its init_tcp (the tcp right after `_reset_hand`) is that of its
-# contact-free settle to the same hand_init_pos (reach-v3's in settle.json): equal to < 0.1 um on the 30
-# untouched of door-lock's first 50 MT1 tasks, while the slightest touch moves it by 5.6 um (m).
+# Families whose reset settle in Meta-World can touch the task's fixture or object, which our one contact-free
+# settle per family (no physics in the reset) cannot follow (docs/tasks.md, door-lock-v3 and disassemble-v3,
+# "Reset"): Meta-World's left claw can knock the lock lever (moving the settled hand), and disassemble's peg can
+# push the wrench's ring (moving and turning the wrench). On the recorded episodes whose settle touched nothing
+# the reset is held to 2 mm like every family's; on the others the observation the touch moves is held to the
+# bound measured on the recorded episodes (m).
 SETTLE_TOUCH_TOL = 1e-6
+# Meta-World's init_tcp (the tcp right after `_reset_hand`) equals that of its contact-free settle to the same
+# hand_init_pos (reach-v3's in settle.json) to < 0.1 um on the 30 untouched of door-lock's first 50 MT1 tasks,
+# while the slightest touch moves it by 5.6 um.
 CONTACT_FREE_SETTLE = "reach-v3"
+# Meta-World's wrench orientation after a contact-free settle from its MJCF pose (w, x, y, z), measured with
+# the real Meta-World: equal (to 0) on the 29 untouched of disassemble's first 50 MT1 tasks, while the slightest
+# touch (the peg grazing the ring, task 26) turns it by 3.4e-6.
+CONTACT_FREE_WRENCH_QUAT = (0.70710676269, 1.3643776245e-4, 1.6013821741e-4, 0.70710676839)
 
 
-def settle_touched(ref: dict[str, np.ndarray]) -> np.ndarray:
-    """(E,) bool: whether Meta-World's reset settle of each recorded episode touched a fixture.
+def hand_settle_touched(ref: dict[str, np.ndarray]) -> np.ndarray:
+    """(E,) bool: whether Meta-World's reset settle of each recorded episode knocked the hand against a fixture.
 
     Compares the recorded `init_tcp` (E, 3) with Meta-World's contact-free settle (`CONTACT_FREE_SETTLE`'s
     in settle.json), which must have the same `hand_init_pos`.
@@ -118,6 +126,32 @@ def settle_touched(ref: dict[str, np.ndarray]) -> np.ndarray:
         raise ValueError(f"hand_init_pos {ref['hand_init_pos'][0]} differs from {CONTACT_FREE_SETTLE}'s "
                          f"{free['hand_init_pos']}: its settle is no contact-free reference")
     return np.abs(ref["init_tcp"] - np.asarray(free["state_task0"]["init_tcp"])).max(axis=1) > SETTLE_TOUCH_TOL
+
+
+def wrench_settle_touched(ref: dict[str, np.ndarray]) -> np.ndarray:
+    """(E,) bool: whether Meta-World's reset settle of each recorded episode pushed the wrench.
+
+    Compares the recorded reset orientation `reset_obs[:, 7:11]` (E, 4) (kept by `_set_obj_xyz`, which moves
+    only the wrench's position) with Meta-World's contact-free settle, `CONTACT_FREE_WRENCH_QUAT`.
+    """
+    return np.abs(ref["reset_obs"][:, 7:11] - np.asarray(CONTACT_FREE_WRENCH_QUAT)).max(axis=1) > SETTLE_TOUCH_TOL
+
+
+@dataclasses.dataclass(frozen=True)
+class TouchedSettle:
+    """What a touched settle moves: `part` of the observation (the hand 0:3 or the object point 4:7), which
+    recorded episodes were touched (`touched(ref)` -> (E,) bool), and the bound on those (m)."""
+
+    part: slice
+    touched: Callable[[dict[str, np.ndarray]], np.ndarray]
+    bound: float
+
+
+SETTLE_TOUCHED = {
+    "door-lock-v3": TouchedSettle(slice(0, 3), hand_settle_touched, 23.0e-3),
+    "door-unlock-v3": TouchedSettle(slice(0, 3), hand_settle_touched, 23.8e-3),
+    "disassemble-v3": TouchedSettle(slice(4, 7), wrench_settle_touched, 55.6e-3),
+}
 
 
 def _episode_constants(ref: dict[str, np.ndarray], env) -> dict[str, np.ndarray]:
@@ -150,15 +184,15 @@ def test_reset_places_objects_and_goal_like_metaworld(name):
     n = ref["rand_vec"].shape[0]
     state = jax.jit(jax.vmap(env.reset))(jax.random.split(jax.random.PRNGKey(0), n), tasks)
     obs = np.asarray(state.obs)
-    hand_err = np.abs(obs[:, 0:3] - ref["reset_obs"][:, 0:3]).max(axis=1)
-    if name in SETTLE_TOUCHED_HAND_BOUND:
-        touched = settle_touched(ref)
-        assert touched.any() and not touched.all(), f"{name}: settle touched on episodes {touched.tolist()}"
-        bound = SETTLE_TOUCHED_HAND_BOUND[name]
-        assert hand_err[touched].max() <= bound, f"{name}: hand {hand_err[touched] * 1e3} mm off (touched settle)"
-        hand_err = hand_err[~touched]
-    assert hand_err.max() <= 2e-3, f"{name}: settled hand {hand_err * 1e3} mm off (2 mm)"
-    np.testing.assert_allclose(obs[:, 4:7], ref["reset_obs"][:, 4:7], atol=2e-3)  # object point
+    special = SETTLE_TOUCHED.get(name)
+    for part, what in ((slice(0, 3), "settled hand"), (slice(4, 7), "object point")):
+        err = np.abs(obs[:, part] - ref["reset_obs"][:, part]).max(axis=1)
+        if special is not None and special.part == part:
+            touched = special.touched(ref)
+            assert touched.any() and not touched.all(), f"{name}: settle touched on episodes {touched.tolist()}"
+            assert err[touched].max() <= special.bound, f"{name}: {what} {err[touched] * 1e3} mm off (touched settle)"
+            err = err[~touched]
+        assert err.max() <= 2e-3, f"{name}: {what} {err * 1e3} mm off (2 mm)"
     np.testing.assert_allclose(obs[:, 11:14], ref["reset_obs"][:, 11:14], atol=2e-3)  # second object (or zeros)
     np.testing.assert_allclose(obs[:, 36:39], ref["reset_obs"][:, 36:39], atol=2e-3)  # goal
     np.testing.assert_allclose(np.asarray(state.info["episode"]["target_pos"]), ref["target_pos"], atol=2e-3)

@@ -54,4 +54,5 @@ from envs.tasks import (  # noqa: F401  (registration order = envs.TASK_NAMES)
     soccer,
     door_lock,
     door_unlock,
+    disassemble,
 )
