@@ -3,8 +3,8 @@
 #   bash benchmarks/gpu_train_job.sh RUN_DIR TRAIN_BUDGET_S "EVALUATE_OPTIONS" TRAIN_OPTIONS...
 # Trains RUN_DIR for at most TRAIN_BUDGET_S seconds (`--time-budget`; `--resume` where RUN_DIR already
 # holds a run), and once training is done runs `python -m mjx_maml.evaluate --run-dir RUN_DIR
-# EVALUATE_OPTIONS` (outputs in RUN_DIR/eval); a run whose eval/eval.json exists is skipped. Call it again in the next device
-# call with the same arguments (and RUN_DIR carried back) to go on. The output of every call is
+# EVALUATE_OPTIONS` (outputs in RUN_DIR/eval); a run whose eval/eval.json exists is skipped. Call it
+# again in the next device call with the same arguments (and RUN_DIR carried back) to go on. The output of every call is
 # appended to RUN_DIR/job.log. One command of gpu_session.sh each, e.g. (JOBS=4: four runs side by side):
 #   OUT=$OUT JOBS=4 BUDGET_S=520 bash benchmarks/gpu_session.sh \
 #     "bash benchmarks/gpu_train_job.sh runs/gpu/reach 380 '--variants 50 --adapt-steps 5 --report-steps 0 1 5 --no-baseline' --task-set ML1:reach-v3 --preset large" ...
@@ -21,8 +21,10 @@ log=$(mktemp)
 python -m mjx_maml.train --out-dir "$run" --time-budget "$budget" $resume "$@" 2>&1 | tee "$log"
 status=$?
 cat "$log" >>"$run/job.log"
+done_line=$(grep -c '^done:' "$log")
+rm -f "$log"
 [ "$status" = 0 ] || exit "$status"
-if grep -q '^done:' "$log"; then
+if [ "$done_line" -gt 0 ]; then
   # shellcheck disable=SC2086  # the options are one quoted word of several
   python -m mjx_maml.evaluate --run-dir "$run" $evaluate_options 2>&1 | tee -a "$run/job.log"
 fi

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The GPU meta-training runs of benchmarks/RESULTS.md §11 ("On the GPU"), several side by side on one
+# GPU meta-training runs for GitHub issue 16's targets (benchmarks/RESULTS.md §11: reach-v3 with more data
+# per iteration or Meta-SGD, a third push-v3 seed; not yet run on the device), several side by side on one
 # GPU, each carried across 10-minute device calls by gpu_train_job.sh (train with --time-budget, resume,
 # then meta-test on Meta-World's 50 test goals, K = 5). One device call:
 #   OUT=$OUT bash benchmarks/maml_gpu_runs.sh
