@@ -42,9 +42,14 @@ from pathlib import Path
 import common
 
 MIXED = "mixed"
-# Named mixed batches: "mixed" (every family), "mixed:ML10" / "mixed:PAPER" (a benchmark's
-# meta-train families, what the trainer steps), "mixed:reach-v3+push-v3" (the families listed).
-BENCHMARK_MIXES = {"ML10": common.envs.task_sets.ML10_TRAIN, "PAPER": common.envs.task_sets.PAPER_TRAIN, "MT10": common.envs.task_sets.MT10}
+# Named mixed batches: "mixed" (every family), "mixed:ML10" / "mixed:ML45" / "mixed:PAPER" (a
+# benchmark's meta-train families, what the trainer steps), "mixed:MT50" (a multi-task benchmark's
+# families), "mixed:reach-v3+push-v3" (the families listed).
+_SETS = common.envs.task_sets
+BENCHMARK_MIXES = {
+    "ML10": _SETS.ML10_TRAIN, "ML25": _SETS.ML25_TRAIN, "ML45": _SETS.ML45_TRAIN, "PAPER": _SETS.PAPER_TRAIN,
+    "MT10": _SETS.MT10, "MT25": _SETS.MT25, "MT50": _SETS.MT50,
+}
 
 
 def mixed_families(token: str) -> tuple[str, ...]:
@@ -126,7 +131,7 @@ HEADER = f"{'task':<24} {'variant':<10} {'batch':>7} {'env-steps/s':>12} {'phys-
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__.split("\n\n", 1)[1])
-    parser.add_argument("--tasks", default=",".join((*common.envs.TASK_NAMES, MIXED)), help=f"comma-separated task names and/or mixed batches: '{MIXED}' (every family), '{MIXED}:ML10', '{MIXED}:PAPER', '{MIXED}:MT10', '{MIXED}:a+b' (default: every task and mixed)")
+    parser.add_argument("--tasks", default=",".join((*common.envs.TASK_NAMES, MIXED)), help=f"comma-separated task names and/or mixed batches: '{MIXED}' (every family), " + ", ".join(f"'{MIXED}:{k}'" for k in BENCHMARK_MIXES) + f", '{MIXED}:a+b' (default: every task and mixed)")
     parser.add_argument("--batch-sizes", default="1,4,16,64,256,1024,4096", help="comma-separated batch sizes")
     parser.add_argument("--variants", default="vmap,sharded", help=f"comma-separated: {', '.join(VARIANTS)}")
     parser.add_argument("--devices", type=int, default=2, help="devices of the sharded variant (CPU: host devices)")

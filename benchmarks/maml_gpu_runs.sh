@@ -19,6 +19,8 @@ runs=(
   "$job runs/gpu/reach-mb40-e20 $train_budget '$(test50 0)' $reach --meta-batch-size 40"
   "$job runs/gpu/reach-mb20-e40 $train_budget '$(test50 0)' $reach --episodes-per-task 40"
   "$job runs/gpu/reach-mb20-e20-msgd $train_budget '$(test50 0)' $reach --learn-inner-lr"
+  "$job runs/gpu/reach-mb40-e40 $train_budget '$(test50 0)' $reach --meta-batch-size 40 --episodes-per-task 40"
+  "$job runs/gpu/reach-mb20-e20-kl03 $train_budget '$(test50 0)' $reach --inner-step kl --inner-kl-target 0.3"
   "$job runs/gpu/push-mb20-e10-s2 $train_budget '$(test50 2)' $push --seed 2"
 )
 if [ -n "${ONLY:-}" ]; then  # ONLY="reach-mb20-e40 ...": just these runs (their directory names)
