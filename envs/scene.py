@@ -46,6 +46,27 @@ TABLE_TOP_Z = {"basic": 0.0, "hole": 0.05}
 # The colliding gripper geoms, in the order used for pairs.
 FINGER_GEOMS = ("right_finger", "left_finger")  # each the union of a claw box and its pad box
 
+# MJCF attributes of a geom that never collides (visual only: no pair names it).
+VISUAL = 'contype="0" conaffinity="0"'
+
+
+def object_contact(friction: str = "1 0.005 0.0001") -> str:
+    """MJCF attributes of a colliding task geom: Meta-World's object collision classes.
+
+    Meta-World gives each object's collision geoms a class of its own (`dl_col` of the door and lock,
+    `hdlprs_col`, `cm_col`, `faucet_col`, `dial_col`, `asmbly_col`, `plug_col`, `hmr_col`, `top_col`,
+    `box_col`/`bin_col`, `wall_col`, `therm_col`, `obj_col`, ...); all of them have solref (0.01, 1) and
+    solimp (0.99, 0.99, 0.01), and MuJoCo's default friction unless the object sets its own. Their condim is
+    not set here: the pairs carry it (`SceneSpec.condim`). contype = conaffinity = 0, because geoms collide
+    only through the scene's explicit pairs (module docstring), which mix these parameters (`build_model`).
+    Per-geom attributes (name, rgba, ...) go beside the result.
+
+    Args:
+      friction: sliding, torsional and rolling friction (default MuJoCo's and Meta-World's 1/0.005/0.0001;
+        e.g. the cube and cylinders have 1/0.1/0.002).
+    """
+    return f'friction="{friction}" solref="0.01 1" solimp="0.99 0.99 0.01" contype="0" conaffinity="0"'
+
 _TABLE_GEOM = (
     'friction="1 0.005 0.0001" solref="0.02 1" solimp="0.9 0.95 0.001" contype="0" conaffinity="0"'
 )

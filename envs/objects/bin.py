@@ -5,6 +5,8 @@ Meta-World's `box.xml`, `binA.xml` and `binB.xml` build it from the same boxes (
 masses do not matter) under a visual mesh. Which of them collide is each family's own (measured).
 """
 
+from envs import scene
+
 # part -> (local position, half-size), m, in the box's frame (its origin on the table, at the bottom's centre).
 OPEN_BOX_PARTS = {
     "front": ((0.0, -0.095, 0.03), (0.1, 0.005, 0.03)),
@@ -13,7 +15,6 @@ OPEN_BOX_PARTS = {
     "left": ((-0.095, 0.0, 0.03), (0.005, 0.09, 0.03)),
     "bottom": ((0.0, 0.0, 0.005), (0.1, 0.1, 0.005)),
 }
-_COL = 'friction="1 0.005 0.0001" solref="0.01 1" solimp="0.99 0.99 0.01" contype="0" conaffinity="0"'
 
 
 def open_box_geoms(prefix: str, colliding: tuple[str, ...], rgba: str) -> str:
@@ -29,6 +30,6 @@ def open_box_geoms(prefix: str, colliding: tuple[str, ...], rgba: str) -> str:
     fmt = lambda v: " ".join(f"{x:g}" for x in v)
     geoms = []
     for part, (pos, size) in OPEN_BOX_PARTS.items():
-        attrs = f'name="{prefix}_{part}" {_COL}' if part in colliding else 'contype="0" conaffinity="0"'
+        attrs = f'name="{prefix}_{part}" {scene.object_contact()}' if part in colliding else scene.VISUAL
         geoms.append(f'<geom type="box" pos="{fmt(pos)}" size="{fmt(size)}" rgba="{rgba}" {attrs}/>')
     return "\n        ".join(geoms)

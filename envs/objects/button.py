@@ -15,7 +15,7 @@ HOLE = (0.0, -0.1, 0.0)  # site `hole` on `box`
 # modelled as a box with the same flat face (MJX has no box-cylinder collision; a capsule would bulge
 # 4.3 cm out of the face): exact where the fingers press, near the button's axis. The button is on a
 # spring (stiffness 0.5 about q = 0.5) that keeps it pressed against its outer limit.
-BUTTON_BODY = """
+BUTTON_BODY = f"""
       <body name="buttonbox">
         <inertial pos="0 0.012 0" quat="0.707107 0 0 0.707107" mass="11.241216" diaginertia="0.112591 0.095289 0.095272"/>
         <geom type="box" pos="0 0.012 0.072" size="0.12 0.102 0.048" rgba="0.1 0.1 0.1 1" contype="0" conaffinity="0"/>
@@ -29,7 +29,7 @@ BUTTON_BODY = """
           <geom type="cylinder" pos="0 -0.128 0" quat="0.707388 0.706825 0 0" size="0.021 0.039"
                 rgba="0.1 0.1 0.1 1" contype="0" conaffinity="0"/>
           <geom name="button_cap" type="box" pos="0 -0.183 0" size="0.043 0.011 0.043" rgba="0.8 0.1 0.1 1"
-                contype="0" conaffinity="0" friction="1 0.005 0.0001" solref="0.01 1" solimp="0.99 0.99 0.01"/>
+                {scene.object_contact()}/>
         </body>
       </body>
 """

@@ -25,7 +25,7 @@ BUTTON_TRAVEL = 0.03
 MUG_SETTLED_QUAT = (0.999540272, 0.00470769544, -0.00261290123, -0.0298371295)
 
 # Meta-World's `cm_col` class: condim 3, friction 1/0.005/0.0001, solref (0.01, 1), solimp (0.99, 0.99, 0.01).
-_COL = 'friction="1 0.005 0.0001" solref="0.01 1" solimp="0.99 0.99 0.01"'
+_COL = scene.object_contact()
 
 # Mug: the collision cylinder (r 2.8 cm, half-height 3.3 cm, 2 mm above the body origin) touches the table
 # through a plane-cylinder pair; the fingers touch `mugSide`, a capsule of the same radius whose straight
@@ -34,10 +34,8 @@ _COL = 'friction="1 0.005 0.0001" solref="0.01 1" solimp="0.99 0.99 0.01"'
 _MUG_GEOMS = f"""
       <inertial pos="0.003091 0 0.035636" quat="0.699747 0.101776 0.101804 0.699737" mass="0.11"
                 diaginertia="0.000069 0.000058 0.00005"/>
-      <geom name="mugGeom" type="cylinder" pos="0 0 0.035" size="0.028 0.033" rgba="1 1 1 1" contype="0"
-            conaffinity="0" {_COL}/>
-      <geom name="mugSide" type="capsule" pos="0 0 0.035" size="0.028 0.033" rgba="1 1 1 0" contype="0"
-            conaffinity="0" {_COL}/>
+      <geom name="mugGeom" type="cylinder" pos="0 0 0.035" size="0.028 0.033" rgba="1 1 1 1" {_COL}/>
+      <geom name="mugSide" type="capsule" pos="0 0 0.035" size="0.028 0.033" rgba="1 1 1 0" {_COL}/>
       <geom type="cylinder" pos="0.034 0 0.042" quat="0.707388 0.706825 0 0" size="0.02 0.005" rgba="1 1 1 1"
             contype="0" conaffinity="0"/>
 """
@@ -55,8 +53,7 @@ _MACHINE_GEOMS = f"""
       <geom type="box" pos="0 0 0.115" size="0.1 0.098 0.115" rgba="0.38 0.19 0.2 1" contype="0" conaffinity="0"/>
       <geom type="box" pos="0 0 0.3" size="0.1 0.098 0.07" rgba="0.38 0.19 0.2 1" contype="0" conaffinity="0"/>
       <geom type="box" pos="0 -0.133 0.352" size="0.1 0.05 0.018" rgba="0.2 0.2 0.2 1" contype="0" conaffinity="0"/>
-      <geom name="button_housing" type="box" pos="0 -0.133 0.248" size="0.1 0.05 0.018" rgba="0.2 0.2 0.2 1"
-            contype="0" conaffinity="0" {_COL}/>
+      <geom name="button_housing" type="box" pos="0 -0.133 0.248" size="0.1 0.05 0.018" rgba="0.2 0.2 0.2 1" {_COL}/>
       <geom type="box" pos="0.069 -0.133 0.3" size="0.031 0.05 0.035" rgba="0.2 0.2 0.2 1" contype="0" conaffinity="0"/>
       <geom type="box" pos="-0.069 -0.133 0.3" size="0.031 0.05 0.035" rgba="0.2 0.2 0.2 1" contype="0" conaffinity="0"/>
       <geom type="cylinder" pos="0 -0.141 0.152" size="0.016 0.041" rgba="0.5 0.5 0.5 1" contype="0" conaffinity="0"/>
@@ -71,8 +68,7 @@ _BUTTON_BODY = f"""
         <joint name="goal_slidey" type="slide" axis="0 1 0" range="0 {BUTTON_TRAVEL}" damping="1" armature="0.001"/>
         <geom type="cylinder" pos="0 -0.19 0.3" quat="0.707388 0.706825 0 0" size="0.032 0.03" rgba="0.65 0.65 0.65 1"
               contype="0" conaffinity="0"/>
-        <geom name="coffee_button" type="box" pos="0 -0.19 0.3" size="0.032 0.03 0.032" rgba="0.65 0.65 0.65 0"
-              contype="0" conaffinity="0" {_COL}/>
+        <geom name="coffee_button" type="box" pos="0 -0.19 0.3" size="0.032 0.03 0.032" rgba="0.65 0.65 0.65 0" {_COL}/>
         <site name="buttonStart" pos="{' '.join(str(v) for v in BUTTON_START)}" size="0.005"/>
       </body>
 """

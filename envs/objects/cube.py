@@ -6,14 +6,15 @@ The cube (10 g, inertia 1e5: it effectively only translates; friction 1/0.1/0.00
 pose, z 0.02, inside the slab, and is placed per task through its free joint `objjoint`.
 """
 
+from envs import scene
+
 HOLE_CENTRE = (0.0, 0.84, 0.02)  # site `goal`'s MJCF position (sweep-into's fixed target)
 
-CUBE_BODY = """
+CUBE_BODY = f"""
     <body name="obj" pos="0 0.6 0.02">
       <freejoint name="objjoint"/>
       <inertial pos="0 0 0" mass="0.01" diaginertia="100000 100000 100000"/>
-      <geom name="objGeom" type="box" size="0.02 0.02 0.02" rgba="0 0 1 1" contype="0" conaffinity="0"
-            friction="1 0.1 0.002" solref="0.01 1" solimp="0.99 0.99 0.01"/>
+      <geom name="objGeom" type="box" size="0.02 0.02 0.02" rgba="0 0 1 1" {scene.object_contact("1 0.1 0.002")}/>
     </body>
     <site name="goal" pos="0 0.84 0.02" size="0.02" rgba="0 0 0.8 1"/>
 """

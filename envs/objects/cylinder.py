@@ -13,6 +13,7 @@ from envs.sawyer import SawyerEnv
 # squeezed the puck ~5 mm deeper per finger and carried it off where Meta-World's slips out (RESULTS §13). Together
 # with the capsule-box fix of envs/collision.py the noisy expert then matches Meta-World step for step.
 CYLINDER_ASSETS = ""
+_CONTACT = scene.object_contact("1 0.1 0.002")  # both cylinder geoms: friction 1/0.1/0.002
 
 
 def cylinder_body(mass: float, diaginertia: float) -> str:
@@ -26,10 +27,8 @@ def cylinder_body(mass: float, diaginertia: float) -> str:
     <body name="obj" pos="0 0.6 0.02">
       <freejoint name="objjoint"/>
       <inertial pos="0 0 0" mass="{mass:g}" diaginertia="{diaginertia:g} {diaginertia:g} {diaginertia:g}"/>
-      <geom name="objGeom" type="cylinder" size="0.02 0.02" rgba="1 0 0 1" contype="0" conaffinity="0"
-            friction="1 0.1 0.002" solref="0.01 1" solimp="0.99 0.99 0.01"/>
-      <geom name="objSide" type="capsule" size="0.02 0.02" rgba="1 0 0 0" contype="0" conaffinity="0"
-            friction="1 0.1 0.002" solref="0.01 1" solimp="0.99 0.99 0.01"/>
+      <geom name="objGeom" type="cylinder" size="0.02 0.02" rgba="1 0 0 1" {_CONTACT}/>
+      <geom name="objSide" type="capsule" size="0.02 0.02" rgba="1 0 0 0" {_CONTACT}/>
     </body>
 """
 
@@ -40,12 +39,11 @@ CYLINDER_PAIRS = (("table_top", "objGeom"),) + scene.finger_pairs("objSide")
 
 # reach-wall's distractor: a flatter cylinder (r 3 cm, half-height 1.5 cm), same mass and inertia. Under
 # the scripted policy only the table touches it in Meta-World (measured), so it has no finger geom.
-FLAT_CYLINDER_BODY = """
+FLAT_CYLINDER_BODY = f"""
     <body name="obj" pos="0 0.6 0.02">
       <freejoint name="objjoint"/>
       <inertial pos="0 0 0" mass="0.75" diaginertia="8.80012e-04 8.80012e-04 8.80012e-04"/>
-      <geom name="objGeom" type="cylinder" size="0.03 0.015" rgba="1 0 0 1" contype="0" conaffinity="0"
-            friction="1 0.1 0.002" solref="0.01 1" solimp="0.99 0.99 0.01"/>
+      <geom name="objGeom" type="cylinder" size="0.03 0.015" rgba="1 0 0 1" {_CONTACT}/>
     </body>
 """
 FLAT_CYLINDER_PAIRS = (("table_top", "objGeom"),)

@@ -13,10 +13,9 @@ from envs.sawyer import SawyerEnv, scipy_quat_from_matrix
 # the centre and frame of Meta-World's visual handle mesh (the observed point).
 # The safe's frame (its hinge-side wall `door_frame_side` carries Meta-World's `dl_col` contact parameters:
 # door-close's panel meets it); the same in sawyer_door_pull.xml and sawyer_door_lock.xml.
-_DL_COL = 'friction="1 0.005 0.0001" solref="0.01 1" solimp="0.99 0.99 0.01"'  # Meta-World's `dl_col` contact parameters
+_DL_COL = scene.object_contact()  # Meta-World's `dl_col` contact parameters
 SAFE_FRAME = f"""\
-      <geom name="door_frame_side" type="box" pos="-0.204 0 0" size="0.016 0.106 0.15" rgba="0.3 0.32 0.35 1"
-            contype="0" conaffinity="0" {_DL_COL}/>
+      <geom name="door_frame_side" type="box" pos="-0.204 0 0" size="0.016 0.106 0.15" rgba="0.3 0.32 0.35 1" {_DL_COL}/>
       <geom type="box" pos="0.204 0 0" size="0.016 0.106 0.15" rgba="0.3 0.32 0.35 1" contype="0" conaffinity="0"/>
       <geom type="box" pos="0 0 0.138" size="0.188 0.106 0.012" rgba="0.3 0.32 0.35 1" contype="0" conaffinity="0"/>
       <geom type="box" pos="0 0 -0.138" size="0.189 0.106 0.012" rgba="0.3 0.32 0.35 1" contype="0" conaffinity="0"/>
@@ -28,16 +27,15 @@ DOOR_BODIES = f"""
         <inertial pos="0.223702 -0.020428 0" quat="0.555446 0.555434 0.437591 0.437592" mass="2.22982"
                   diaginertia="0.043618 0.037338 0.01169"/>
         <joint name="doorjoint" type="hinge" axis="0 0 1" range="-2 0" damping="2" armature="0.001"/>
-        <geom name="door_panel" type="box" pos="0.185 0 0" size="0.18 0.01 0.123" rgba="0.3 0.32 0.35 1" contype="0"
-              conaffinity="0" {_DL_COL}/>
+        <geom name="door_panel" type="box" pos="0.185 0 0" size="0.18 0.01 0.123" rgba="0.3 0.32 0.35 1" {_DL_COL}/>
         <geom type="cylinder" pos="0.325 -0.006 0" quat="0.707388 0.706825 0 0" size="0.028 0.012"
               rgba="0.75 0.75 0.75 1" contype="0" conaffinity="0"/>
         <geom name="handle_post" type="capsule" pos="0.325 -0.065 0" quat="0.707388 0.706825 0 0" size="0.013 0.047"
-              rgba="0.75 0.75 0.75 1" contype="0" conaffinity="0" {_DL_COL}/>
+              rgba="0.75 0.75 0.75 1" {_DL_COL}/>
         <geom name="handle_grip" type="capsule" pos="0.381 -0.12 0" quat="0.707388 0 0.706825 0" size="0.019 0.075"
-              rgba="0.75 0.75 0.75 1" contype="0" conaffinity="0" {_DL_COL}/>
+              rgba="0.75 0.75 0.75 1" {_DL_COL}/>
         <geom name="handle_knob" type="capsule" pos="0.395 -0.12 0" quat="0.707388 0 0.706825 0" size="0.023 0.054"
-              rgba="0.75 0.75 0.75 1" contype="0" conaffinity="0" {_DL_COL}/>
+              rgba="0.75 0.75 0.75 1" {_DL_COL}/>
         <site name="handle" pos="0.37572163 -0.107139895 0.0000359487" quat="0.15117109 0.6907585 -0.15062097 0.69087866"
               size="0.005"/>
       </body>
@@ -65,10 +63,8 @@ class DoorEnv(SawyerEnv):
 LOCK_DOOR_BODIES = f"""
     <body name="door" pos="0 0.9 0.15">
 {SAFE_FRAME}      <body name="door_link" pos="-0.185 -0.1 0">
-        <geom name="lock_door_panel" type="box" pos="0.185 0 0" size="0.184 0.01 0.124" rgba="0.3 0.32 0.35 1"
-              contype="0" conaffinity="0" {_DL_COL}/>
-        <geom name="lock_base" type="box" pos="0.185 -0.009 0.061" size="0.047 0.013 0.047" rgba="0.75 0.75 0.75 1"
-              contype="0" conaffinity="0" {_DL_COL}/>
+        <geom name="lock_door_panel" type="box" pos="0.185 0 0" size="0.184 0.01 0.124" rgba="0.3 0.32 0.35 1" {_DL_COL}/>
+        <geom name="lock_base" type="box" pos="0.185 -0.009 0.061" size="0.047 0.013 0.047" rgba="0.75 0.75 0.75 1" {_DL_COL}/>
         <geom type="box" pos="0.325 -0.006 -0.05" size="0.028 0.012 0.028" rgba="0.75 0.75 0.75 1" contype="0" conaffinity="0"/>
         <geom type="box" pos="0.325 -0.065 -0.05" quat="0.707388 0.706825 0 0" size="0.013 0.013 0.047"
               rgba="0.75 0.75 0.75 1" contype="0" conaffinity="0"/>
@@ -77,8 +73,7 @@ LOCK_DOOR_BODIES = f"""
         <body name="lock_link" pos="0.185 -0.018 0.061">
           <inertial pos="0.042 -0.024 0" mass="0.001" diaginertia="1.53666667e-07 8.66666667e-07 9.53666667e-07"/>
           <joint name="lock_hinge" type="hinge" axis="0 1 0" range="0 1.57" damping="2" armature="0.001"/>
-          <geom name="lock_lever" type="box" pos="0.042 -0.024 0" size="0.05 0.019 0.01" rgba="0.75 0.75 0.75 1"
-                contype="0" conaffinity="0" {_DL_COL}/>
+          <geom name="lock_lever" type="box" pos="0.042 -0.024 0" size="0.05 0.019 0.01" rgba="0.75 0.75 0.75 1" {_DL_COL}/>
           <site name="lockStartLock" pos="0.09 -0.04 0.01" size="0.005"/>
           <site name="lockStartUnlock" pos="0.09 -0.04 -0.01" size="0.005"/>
         </body>

@@ -4,9 +4,8 @@ from envs import scene
 from envs.sawyer import SawyerEnv
 
 # Meta-World's `drawer_col` class (drawer_dependencies.xml): every collision geom of the case and the drawer
-# has solref (0.01 s, 1) and solimp (0.99, 0.99, 0.01 m); contacts come from `pairs` only.
-_COL = 'solref="0.01 1" solimp="0.99 0.99 0.01" contype="0" conaffinity="0"'
-_VISUAL = 'contype="0" conaffinity="0"'
+# has solref (0.01 s, 1), solimp (0.99, 0.99, 0.01 m) and the default friction; contacts come from `pairs` only.
+_COL = scene.object_contact()
 # Meta-World's back retaining wall (the table's box at y 0.98-1.0, default contact parameters) as the
 # half-space of its inner face, y = 0.98: the shut drawer's back panel and bottom rest on it at q = 0.
 _WALL = 'type="plane" size="0.7 0.06 0.01" rgba="0 0 0 0" solref="0.02 1" solimp="0.9 0.95 0.001" contype="0" conaffinity="0"'
@@ -26,8 +25,8 @@ DRAWER_BODIES = f"""
         <geom name="case_top" type="box" pos="0 0 0.076" size="0.102 0.1 0.008" rgba="0.4 0.3 0.2 1" {_COL}/>
         <geom name="case_bottom" type="box" pos="0 -0.008 -0.07" size="0.102 0.092 0.014" rgba="0.4 0.3 0.2 1"
               {_COL}/>
-        <geom type="box" pos="-0.11 0 0" size="0.008 0.1 0.084" rgba="0.4 0.3 0.2 1" {_VISUAL}/>
-        <geom type="box" pos="0.11 0 0" size="0.008 0.1 0.084" rgba="0.4 0.3 0.2 1" {_VISUAL}/>
+        <geom type="box" pos="-0.11 0 0" size="0.008 0.1 0.084" rgba="0.4 0.3 0.2 1" {scene.VISUAL}/>
+        <geom type="box" pos="0.11 0 0" size="0.008 0.1 0.084" rgba="0.4 0.3 0.2 1" {scene.VISUAL}/>
         <body name="drawer_link" pos="0 -0.01 0.006">
           <inertial pos="0 -0.061579 -0.002105" quat="0.505507 0.494411 -0.494431 0.505528" mass="0.38"
                     diaginertia="0.00392953 0.00274959 0.00170839"/>

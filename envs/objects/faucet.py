@@ -23,7 +23,7 @@ SITE_DROP = (0.0, 0.0, -0.01)  # the observed point = the task's handle site + t
 FAUCET_CONE, FAUCET_CONDIM = "elliptic", 4
 
 # Meta-World's `faucet_col` class: condim 3, friction 1/0.005/0.0001, solref (0.01, 1), solimp (0.99, 0.99, 0.01).
-FAUCET_BODIES = """
+FAUCET_BODIES = f"""
     <body name="faucetBase" pos="0 0.8 0">
       <body name="faucet_link">
         <inertial pos="0 0 0.02981965" mass="0.19955397" diaginertia="0.00025341 0.00025341 0.00013814"/>
@@ -37,8 +37,7 @@ FAUCET_BODIES = """
           <geom type="cylinder" pos="0 -0.05 0.001" quat="0.707388 0.706825 0 0" size="0.012 0.021" rgba="0.7 0.7 0.7 1"
                 contype="0" conaffinity="0"/>
           <geom name="faucet_handle" type="capsule" pos="0 -0.12 0.001" quat="0.707388 0.706825 0 0" size="0.017 0.055"
-                rgba="0.5 0.1 0.1 1" contype="0" conaffinity="0" friction="1 0.005 0.0001" solref="0.01 1"
-                solimp="0.99 0.99 0.01"/>
+                rgba="0.5 0.1 0.1 1" {scene.object_contact()}/>
           <site name="handleStartClose" pos="0.015 -0.175 0" size="0.01"/>
           <site name="handleStartOpen" pos="-0.015 -0.175 0" size="0.005"/>
         </body>

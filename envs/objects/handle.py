@@ -17,7 +17,7 @@ from envs.sawyer import SawyerEnv
 # handle-press, handle-press-side and handle-pull-side: the only contacts are claws/pads against the
 # lever box and the grip.
 # Meta-World's `hdlprs_col` class: friction 1/0.005/0.0001, solref (0.01, 1), solimp (0.99, 0.99, 0.01).
-_COL = 'friction="1 0.005 0.0001" solref="0.01 1" solimp="0.99 0.99 0.01"'
+_COL = scene.object_contact()
 _HANDLE_BODY = f"""
       <geom type="box" pos="0 0.006 0.104" size="0.06 0.09 0.1" rgba="0.3 0.3 0.3 1" contype="0" conaffinity="0"/>
       <site name="goalPress" pos="0 -0.216 0.075" size="0.005"/>
@@ -27,10 +27,9 @@ _HANDLE_BODY = f"""
           <inertial pos="0 -0.1235 0" quat="0.499834 0.499834 -0.500166 0.500166" mass="0.002"
                     diaginertia="7.58316651e-06 5.76983349e-06 2.136e-06"/>
           <joint name="handle_slide" type="slide" axis="0 0 1" range="-0.1 0" damping="30" armature="0.001"/>
-          <geom name="handle_lever" type="box" pos="0 -0.081 0" size="0.032 0.075 0.011" rgba="0.1 0.1 0.1 1"
-                contype="0" conaffinity="0" {_COL}/>
+          <geom name="handle_lever" type="box" pos="0 -0.081 0" size="0.032 0.075 0.011" rgba="0.1 0.1 0.1 1" {_COL}/>
           <geom name="handle_grip" type="capsule" pos="0 -0.166 0" quat="0.707107 0 0.707107 0" size="0.022 0.07"
-                rgba="0.8 0.1 0.1 1" contype="0" conaffinity="0" {_COL}/>
+                rgba="0.8 0.1 0.1 1" {_COL}/>
           <site name="handleStart" pos="0 -0.166 0.022" size="0.005"/>
           <site name="handleRight" pos="0.05 -0.166 0.014" size="0.005"/>
           <site name="handleCenter" pos="0 -0.12 0" size="0.01"/>

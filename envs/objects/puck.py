@@ -13,14 +13,13 @@ TARGET_RADIUS = 0.05
 # (0.01, 1), solimp (0.99, 0.99, 0.01)). It rides 1.5 cm above the table and never touches it. Measured in
 # Meta-World under the scripted policies: the claws and pads touch the plate, and in plate-slide-side the
 # table too (`extra_pairs`); the goal cabinet (`puck_goal`) is visual here.
-_PLATE = """
+_PLATE = f"""
     <body name="puck_channel" pos="0 0.6 0.015">
       <body name="puck_body">
         <inertial pos="0 0 0" mass="0.05" diaginertia="4.54167e-05 4.54167e-05 8.33333e-05"/>
         <joint name="goal_slidex" type="slide" axis="1 0 0" range="-0.2 0.2" damping="1" armature="0.001"/>
         <joint name="goal_slidey" type="slide" axis="0 1 0" range="0 0.3" damping="1" armature="0.001"/>
-        <geom name="puck" type="box" size="0.05 0.05 0.015" rgba="0.15 0.15 0.15 1" contype="0" conaffinity="0"
-              friction="1 0.005 0.0001" solref="0.01 1" solimp="0.99 0.99 0.01"/>
+        <geom name="puck" type="box" size="0.05 0.05 0.015" rgba="0.15 0.15 0.15 1" {scene.object_contact()}/>
       </body>
     </body>
 """

@@ -32,8 +32,7 @@ LIFT = 0.01  # the gripper not shut (obs[3] > 0) and the stick 1 cm above its in
 # Meta-World's classes: `stick_col` (stick_dependencies.xml: solref 0.02, solimp 0.998/0.998/0.001,
 # condim 4, default friction) and `therm_col` (thermos_dependencies.xml: solref 0.01, solimp 0.99/0.99/0.01).
 _STICK_COL = 'friction="1 0.005 0.0001" solref="0.02 1" solimp="0.998 0.998 0.001" contype="0" conaffinity="0"'
-_THERM_COL = 'friction="1 0.005 0.0001" solref="0.01 1" solimp="0.99 0.99 0.01" contype="0" conaffinity="0"'
-_VIS = 'contype="0" conaffinity="0"'
+_THERM_COL = scene.object_contact()
 # Inertials copied from Meta-World's compiled model (inertia from the group-4 collision geoms, density 1000).
 STICK_BODIES = f"""
     <body name="stick" pos="-0.15 0.75 0.02">
@@ -52,7 +51,7 @@ STICK_BODIES = f"""
         <geom name="handle_bar" type="box" pos="0 -0.135 0.132" size="0.01 0.005 0.068" rgba=".85 .85 .85 1" {_THERM_COL}/>
         <geom name="handle_top" type="box" pos="0 -0.09 0.195" size="0.01 0.04 0.005" rgba=".85 .85 .85 1" {_THERM_COL}/>
         <geom name="handle_bottom" type="box" pos="0 -0.09 0.069" size="0.01 0.04 0.005" rgba=".85 .85 .85 1" {_THERM_COL}/>
-        <geom type="cylinder" pos="0 0 0.02" size="0.062 0.02" rgba=".85 .85 .85 1" {_VIS}/>
+        <geom type="cylinder" pos="0 0 0.02" size="0.062 0.02" rgba=".85 .85 .85 1" {scene.VISUAL}/>
         <site name="insertion" pos="{INSERTION[0]} {INSERTION[1]} {INSERTION[2]}" size="0.005" rgba="1 0 0 1"/>
       </body>
     </body>

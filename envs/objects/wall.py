@@ -12,7 +12,7 @@ carries Meta-World's `wall_col` contact parameters.
 from envs import scene
 
 WALL_PAIRS = (("hand_box", "wall"),) + scene.finger_pairs("wall")  # the gripper against the wall
-_WALL_COL = 'friction="1 0.005 0.0001" solref="0.01 1" solimp="0.99 0.99 0.01"'
+_WALL_COL = scene.object_contact()  # Meta-World's `wall_col` contact parameters
 
 
 def wall_body(pos, half_size, geom_z):
@@ -20,8 +20,7 @@ def wall_body(pos, half_size, geom_z):
     fmt = lambda v: " ".join(f"{x:g}" for x in v)  # noqa: E731
     return f"""
     <body name="wall" pos="{fmt(pos)}">
-      <geom name="wall" type="box" pos="0 0 {geom_z:g}" size="{fmt(half_size)}" rgba="0.6 0.3 0.25 1"
-            contype="0" conaffinity="0" {_WALL_COL}/>
+      <geom name="wall" type="box" pos="0 0 {geom_z:g}" size="{fmt(half_size)}" rgba="0.6 0.3 0.25 1" {_WALL_COL}/>
     </body>
 """
 

@@ -11,7 +11,7 @@ PANE_TRAVEL = 0.2  # m, the range of `window_slide` ([0, 0.2])
 # collision mesh touches the window under either scripted policy (measured: every contact is right_hand
 # against the vertical handle bar), so the only pair is the hand's box against that bar (a capsule
 # along z); the frame, both panes and the handle's arms are visual.
-WINDOW_BODIES = """
+WINDOW_BODIES = f"""
     <body name="window" pos="-0.1 0.785 0.202">
       <body name="window_frame">
         <geom type="box" pos="-0.216 0 0" size="0.015 0.03 0.181" rgba="0.6 0.1 0.1 1" contype="0" conaffinity="0"/>
@@ -28,7 +28,7 @@ WINDOW_BODIES = """
           <geom type="capsule" pos="-0.014 -0.06 -0.045" quat="0.707388 0.706825 0 0" size="0.008 0.035"
                 rgba="0.9 0.9 0.9 1" contype="0" conaffinity="0"/>
           <geom name="window_handle" type="capsule" pos="-0.014 -0.095 0" size="0.008 0.045" rgba="0.9 0.9 0.9 1"
-                contype="0" conaffinity="0" friction="1 0.005 0.0001" solref="0.01 1" solimp="0.99 0.99 0.01"/>
+                {scene.object_contact()}/>
           <geom type="box" pos="-0.104 -0.018 0" size="0.09 0.012 0.15" rgba="0.6 0.8 0.9 0.4" contype="0" conaffinity="0"/>
           <site name="handleOpenStart" pos="-0.04 -0.095 0" size="0.005"/>
           <site name="handleCloseStart" pos="0.01 -0.095 0" size="0.005"/>

@@ -25,7 +25,7 @@ QUAT_TOLERANCE = 0.4  # 1 - |quat - ideal| / 0.4, floored at 0: multiplies the r
 PEG_HALF_HEIGHT, PEG_RADIUS = 0.05, 0.02
 
 # Meta-World's `asmbly_col` class: condim 3, solref (0.01, 1), solimp (0.99, 0.99, 0.01), default friction.
-_COL = 'friction="1 0.005 0.0001" solref="0.01 1" solimp="0.99 0.99 0.01" contype="0" conaffinity="0"'
+_COL = scene.object_contact()
 # The ring's capsules as in assembly_peg.xml: (position, euler).
 _RING = (
     ("0.048 0 0", "1.57 0 0"), ("0 0.048 0", "0 1.57 0"), ("0.036 0.036 0", "1.57 0.785 0.785"),

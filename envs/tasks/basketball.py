@@ -20,7 +20,7 @@ BALL_Z = 0.03  # Meta-World's init_config obj_init_pos z (the task vector's z is
 HOOP_OFFSET = (0.0, -0.083, 0.25)  # goal site (rim centre) = basket_goal + this
 TARGET_Z = 0.3  # the reward's target: 5 cm above the rim
 
-_COL = 'contype="0" conaffinity="0" friction="1 0.005 0.0001" solref="0.01 1" solimp="0.99 0.99 0.01"'
+_COL = scene.object_contact()
 BASKETBALL_BODIES = WALL_PLANES + f"""
     <body name="bsktball" pos="0 0.6 0.03">
       <freejoint name="objjoint"/>

@@ -24,7 +24,7 @@ PINCHED = 0.43  # the gripper not closed past obs[3] 0.43 (closed on nothing),
 LIFT = 0.02  # and the cube 2 cm above its start
 GRIPPER_EFFORT = 0.7  # the caging's desired gripper effort
 
-_COL = 'friction="1 0.005 0.0001" solref="0.01 1" solimp="0.99 0.99 0.01" contype="0" conaffinity="0"'
+_COL = scene.object_contact()
 _fmt = lambda v: " ".join(f"{x:g}" for x in v)
 # The cube: Meta-World's `obj_col` (condim 4, solref (0.01, 1), solimp (0.99, 0.99, 0.01)), 0.1 kg.
 BIN_BODIES = f"""

@@ -35,7 +35,7 @@ LID_Z = 0.02  # init_config obj_init_pos z: the lid's frame (`boxbodytop`) heigh
 # friction); the lid's meshes have MuJoCo's defaults, but the boxes and capsules inside them carry most
 # contacts, so the plate's hull box gets `top_col`'s. The box is envs/objects/bin.py's.
 HANDLE_RADIUS = 0.008 + 0.001  # the bar capsule's radius plus the pads' and claws' margin
-_COL = 'friction="1 0.005 0.0001" solref="0.01 1" solimp="0.99 0.99 0.01" contype="0" conaffinity="0"'
+_COL = scene.object_contact()
 BOX_BODIES = f"""
     <body name="boxbody" pos="0 0.8 0">
       <body name="box">

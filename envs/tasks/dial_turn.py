@@ -20,7 +20,7 @@ TARGET_RADIUS = 0.07  # SawyerDialTurnEnvV3.TARGET_RADIUS: success radius and in
 REACH_RADIUS = 0.005  # Meta-World's `dial_reach_radius`
 # The knob body (0.366 kg, Meta-World's inertia from its collision geoms; damping 1, armature 0.001). Meta-World's
 # `dial_col` class: condim 3, friction 1/0.005/0.0001, solref (0.01, 1), solimp (0.99, 0.99, 0.01).
-DIAL_BODIES = """
+DIAL_BODIES = f"""
     <body name="dial" pos="0 0.7 0">
       <body name="knob">
         <inertial pos="0 0 0.0254749" quat="0.5 0.5 -0.5 0.5" mass="0.36554334"
@@ -28,7 +28,7 @@ DIAL_BODIES = """
         <joint name="knob_Joint_1" type="hinge" axis="0 0 1" range="-3.14 3.14" damping="1" armature="0.001"/>
         <geom type="cylinder" pos="0 0 0.018" size="0.05 0.018" rgba="0.35 0.35 0.35 1" contype="0" conaffinity="0"/>
         <geom name="knob_bar" type="box" pos="0 0 0.051" size="0.015 0.046 0.015" rgba="0.35 0.35 0.35 1"
-              contype="0" conaffinity="0" friction="1 0.005 0.0001" solref="0.01 1" solimp="0.99 0.99 0.01"/>
+              {scene.object_contact()}/>
         <geom type="box" pos="0 -0.038 0.062" size="0.004 0.01 0.006" rgba="0.6 0 0 1" contype="0" conaffinity="0"/>
       </body>
     </body>

@@ -30,8 +30,7 @@ BOX_POS = (0.24, 0.85, 0.0)  # reset_model sets body `box` here (its MJCF positi
 GOAL = (0.0, -0.11, 0.11)  # site `goal` on `box`: the target
 
 # Meta-World's `hmr_col` class: solref (0.01, 1), solimp (0.99, 0.99, 0.01), default friction, condim 3.
-_COL = 'friction="1 0.005 0.0001" solref="0.01 1" solimp="0.99 0.99 0.01" contype="0" conaffinity="0"'
-_VIS = 'contype="0" conaffinity="0"'
+_COL = scene.object_contact()
 # Inertials from Meta-World's compiled model (masses given per collision geom, inertia from them).
 HAMMER_BODIES = f"""
     <body name="hammerbody" pos="0 0.6 0.02">
@@ -40,9 +39,9 @@ HAMMER_BODIES = f"""
         <inertial pos="0.145454545 0 0" quat="-2.59856474e-05 0.707035835 -2.59804338e-05 0.707177719" mass="1.1"
                   diaginertia="0.00551807827 0.00367167841 0.00240685255"/>
         <geom name="HammerHandle" type="capsule" euler="0 1.57 0" size="0.02 0.14" rgba=".6 .1 .1 1" {_COL}/>
-        <geom name="HammerHead" type="cylinder" euler="0 1.57 0" pos="0.16 0 0" size="0.026 0.025" rgba=".7 .7 .7 1" {_VIS}/>
-        <geom type="cylinder" euler="1.57 0 0" pos="0.16 0.026 0" size="0.02 0.015" rgba=".7 .7 .7 1" {_VIS}/>
-        <geom type="cylinder" euler="1.57 0 0" pos="0.16 -0.026 0" size="0.02 0.015" rgba=".7 .7 .7 1" {_VIS}/>
+        <geom name="HammerHead" type="cylinder" euler="0 1.57 0" pos="0.16 0 0" size="0.026 0.025" rgba=".7 .7 .7 1" {scene.VISUAL}/>
+        <geom type="cylinder" euler="1.57 0 0" pos="0.16 0.026 0" size="0.02 0.015" rgba=".7 .7 .7 1" {scene.VISUAL}/>
+        <geom type="cylinder" euler="1.57 0 0" pos="0.16 -0.026 0" size="0.02 0.015" rgba=".7 .7 .7 1" {scene.VISUAL}/>
         <geom name="head_front" type="cylinder" euler="1.57 0 0" pos="0.16 0.056 0" size="0.038 0.016" rgba=".7 .7 .7 1" {_COL}/>
         <geom name="head_back" type="cylinder" euler="1.57 0 0" pos="0.16 -0.056 0" size="0.038 0.016" rgba=".7 .7 .7 1" {_COL}/>
         <geom name="hammer_face" type="box" pos="0.16 0.056 0" size="0.038 0.016 0.038" rgba="0 0 0 0" {_COL}/>
@@ -50,12 +49,12 @@ HAMMER_BODIES = f"""
     </body>
     <body name="box" pos="{BOX_POS[0]} {BOX_POS[1]} {BOX_POS[2]}">
       <body name="hammerblock">
-        <geom type="box" pos="0 0 0.11" size="0.1 0.1 0.11" rgba=".55 .4 .25 1" {_VIS}/>
+        <geom type="box" pos="0 0 0.11" size="0.1 0.1 0.11" rgba=".55 .4 .25 1" {scene.VISUAL}/>
         <body name="nail_link" pos="0 -0.21 0.11">
           <inertial pos="0 0.0242553191 0" quat="0.707198896 0.707014654 0 0" mass="0.0885929128"
                     diaginertia="0.000129370037 0.000129370022 2.47871806e-05"/>
           <joint name="NailSlideJoint" type="slide" axis="0 1 0" range="0 0.1" damping="2" armature="0.001"/>
-          <geom type="cylinder" euler="1.57 0 0" pos="0 0.057 0" size="0.01 0.06" rgba=".7 .7 .7 1" {_VIS}/>
+          <geom type="cylinder" euler="1.57 0 0" pos="0 0.057 0" size="0.01 0.06" rgba=".7 .7 .7 1" {scene.VISUAL}/>
           <geom name="nail_head" type="box" size="0.03 0.009 0.03" rgba=".7 .7 .7 1" {_COL}/>
         </body>
       </body>

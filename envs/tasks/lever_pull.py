@@ -13,7 +13,7 @@ LEVER_RADIUS = 0.2
 # only the hand's collision mesh and the left finger touch the lever (measured under the scripted policy:
 # all contacts are with the ball at the arm's end), so the pairs are the hand box and the fingers against
 # the ball (plus the fingers against the table). Site `objGeom` is the frame of Meta-World's visual handle mesh (the observed quaternion).
-LEVER_BODIES = """
+LEVER_BODIES = f"""
     <body name="lever" pos="0 0.88 0">
       <geom type="box" pos="0 0 0.125" size="0.041 0.083 0.125" rgba="0.5 0.5 0.5 1" contype="0" conaffinity="0"/>
       <geom type="box" pos="0 0 0.013" size="0.05 0.092 0.013" rgba="0.5 0.5 0.5 1" contype="0" conaffinity="0"/>
@@ -25,8 +25,7 @@ LEVER_BODIES = """
               conaffinity="0"/>
         <geom type="cylinder" pos="0 -0.091 0" quat="0.707388 0.706825 0 0" size="0.012 0.1" rgba="0.3 0.3 0.3 1"
               contype="0" conaffinity="0"/>
-        <geom name="lever_ball" type="sphere" pos="0 -0.2 0" size="0.03" rgba="0.1 0.3 0.8 1" contype="0"
-              conaffinity="0" friction="1 0.005 0.0001" solref="0.01 1" solimp="0.99 0.99 0.01"/>
+        <geom name="lever_ball" type="sphere" pos="0 -0.2 0" size="0.03" rgba="0.1 0.3 0.8 1" {scene.object_contact()}/>
         <site name="leverStart" pos="0 -0.2 0" size="0.005"/>
         <site name="objGeom" pos="0 -0.2 0" quat="0.662500039 0.662500039 -0.247171395 0.247171395" size="0.005"/>
       </body>

@@ -27,7 +27,7 @@ _BOX_SITES = {
 }
 BOX_SITE_OFFSETS = {k: _ROT @ np.asarray(v) for k, v in _BOX_SITES.items()}
 
-_BOX_COL = 'contype="0" conaffinity="0" friction="1 0.005 0.0001" solref="0.01 1" solimp="0.99 0.99 0.01" rgba=".6 .3 .2 1"'
+_BOX_COL = f'{scene.object_contact()} rgba=".6 .3 .2 1"'
 PEG_BODIES = f"""
     <body name="peg" pos="0 0.6 0.03">
       <joint name="pegjoint" type="free" damping="0.005"/>

@@ -34,8 +34,7 @@ GRIPPER_EFFORT = 0.8  # the caging's desired gripper effort
 FINGER_MARGIN = 0.001  # Meta-World's pads and claws touch from 1 mm away (their margin; MJX makes no margin contacts)
 
 # Meta-World's `plug_col` class: condim 3, solref (0.01, 1), solimp (0.99, 0.99, 0.01), default friction.
-_COL = 'friction="1 0.005 0.0001" solref="0.01 1" solimp="0.99 0.99 0.01" contype="0" conaffinity="0"'
-_VIS = 'contype="0" conaffinity="0"'
+_COL = scene.object_contact()
 PLUG_BODIES = f"""
     <body name="plug1" pos="-0.252 0.6 0.131">
       <freejoint name="plugjoint"/>
@@ -43,7 +42,7 @@ PLUG_BODIES = f"""
         <inertial pos="-0.012875 0 0" quat="0 0.707125146 0 0.707088416" mass="0.08"
                   diaginertia="0.000130451254 0.00013045125 4.41516629e-05"/>
         <geom name="plug_head" type="sphere" pos="-0.035 0 0" size="0.03" rgba=".8 0 0 1" {_COL}/>
-        <geom type="cylinder" euler="0 1.57 0" pos="-0.013 0 0" size="0.045 0.007" rgba=".1 .1 .1 1" {_VIS}/>
+        <geom type="cylinder" euler="0 1.57 0" pos="-0.013 0 0" size="0.045 0.007" rgba=".1 .1 .1 1" {scene.VISUAL}/>
         <geom name="plug_flange" type="box" pos="-0.013 0 0" size="0.007 0.045 0.045" rgba="0 0 0 0" {_COL}/>
         <geom name="plug_end" type="sphere" pos="0.06 0 0" size="0.04" rgba=".1 .1 .1 1" {_COL}/>
         <geom name="plug_grip" type="box" euler="0 1.57 0" pos="0.025 0 0" size="0.038 0.038 0.035" rgba=".1 .1 .1 1" {_COL}/>
@@ -57,7 +56,7 @@ PLUG_BODIES = f"""
         <geom name="socket_right" type="box" pos="0 0.061 0.032" size="0.025 0.039 0.022" rgba=".9 .9 .9 1" {_COL}/>
         <geom name="socket_top" type="box" pos="0 0 0.077" size="0.025 0.1 0.023" rgba=".9 .9 .9 1" {_COL}/>
         <geom name="socket_bottom" type="box" pos="0 0 -0.045" size="0.025 0.1 0.055" rgba=".9 .9 .9 1" {_COL}/>
-        <geom type="box" pos="0 0.056 -0.016" size="0.025 0.045 0.011" rgba=".9 .9 .9 1" {_VIS}/>
+        <geom type="box" pos="0 0.056 -0.016" size="0.025 0.045 0.011" rgba=".9 .9 .9 1" {scene.VISUAL}/>
         <geom name="socket_left" type="box" pos="0 -0.061 0.032" size="0.025 0.039 0.022" rgba=".9 .9 .9 1" {_COL}/>
         <site name="hole" pos="0.02 0 0.03" size="0.005" rgba="0 0.8 0 1"/>
       </body>

@@ -12,12 +12,12 @@ TARGET_RADIUS = 0.05
 # A 4 cm cube centred on its body origin: 0.75 kg with Meta-World's diaginertia of 1e5 (it effectively only
 # translates), friction 2. Measured in Meta-World under the scripted policy: it touches the table and the
 # pads/claws only.
-CUBE_BODY = """
+CUBE_BODY = f"""
     <body name="obj" pos="0 0.6 0.02">
       <freejoint name="objjoint"/>
       <inertial pos="0 0 0" mass="0.75" diaginertia="100000 100000 100000"/>
       <geom name="objGeom" type="box" size="0.02 0.02 0.02" rgba="0.6 0.4 0.2 1"
-            contype="0" conaffinity="0" friction="2 0.1 0.002" solref="0.01 1" solimp="0.99 0.99 0.01"/>
+            {scene.object_contact("2 0.1 0.002")}/>
     </body>
 """
 

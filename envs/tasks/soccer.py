@@ -26,8 +26,8 @@ BALL_Z = 0.03  # init_config obj_init_pos z (the task vector's z is ignored)
 GOAL_LINE = 0.1  # in_place is cut once the ball is past target.y - 0.1 (the goal line) ...
 GOAL_HALF_WIDTH = 0.1  # ... while more than 0.1 off the target in x (beside the goal)
 
-_COL = 'contype="0" conaffinity="0" friction="1 0.005 0.0001" solref="0.01 1" solimp="0.99 0.99 0.01"'
-_VIS = 'contype="0" conaffinity="0" rgba=".9 .9 .9 1"'
+_COL = scene.object_contact()
+_VIS = f'{scene.VISUAL} rgba=".9 .9 .9 1"'
 SOCCER_BODIES = WALL_PLANES + f"""
     <body name="soccer_ball" pos="0 0.6 0.03">
       <freejoint name="objjoint"/>

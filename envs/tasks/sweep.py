@@ -9,12 +9,12 @@ from envs.registry import register
 GOAL_X, GOAL_Z = 0.5, 0.01
 
 # The cube's body origin is its bottom face (Meta-World observes that point): the box sits at z +0.02.
-CUBE_BODY = """
+CUBE_BODY = f"""
     <body name="obj" pos="0 0.6 0.02">
       <freejoint name="objjoint"/>
       <inertial pos="0 0 0.02" mass="0.1" diaginertia="2.66667e-05 2.66667e-05 2.66667e-05"/>
       <geom name="objGeom" type="box" pos="0 0 0.02" size="0.02 0.02 0.02" rgba="0.6 0.4 0.2 1"
-            contype="0" conaffinity="0" friction="1 0.005 0.0001" solref="0.01 1" solimp="0.99 0.99 0.01"/>
+            {scene.object_contact()}/>
     </body>
 """
 
