@@ -43,7 +43,7 @@ LIFT_MARGIN = 0.02  # m: success needs the battery's underside this far above th
 HOLD_RADIUS = 0.02  # m: ... and the tool-centre point this close to its centre (held, not tossed)
 GOAL_RADIUS = 0.02  # m: in-place term is 1 within this distance of the goal
 
-_COLLIDE = 'contype="0" conaffinity="0" friction="1 0.005 0.0001" solref="0.01 1" solimp="0.99 0.99 0.01"'
+_COLLIDE = scene.object_contact()  # Meta-World's object contact parameters; collides through explicit pairs only
 
 
 def _box_inertia(mass: float, half: tuple[float, float, float]) -> str:
