@@ -177,15 +177,21 @@ class SawyerEnv:
         """The two xy points Meta-World's reset keeps `min_object_goal_xy` apart (np or jnp arrays)."""
         return rand_vec[0:2], rand_vec[3:5]
 
-    def object_and_goal_layout(self, joint: str, rand_vec, settled_qpos, on_table: bool = False):
+    def object_and_goal_layout(self, joint: str, rand_vec, settled_qpos, on_table: bool = False, z: float | None = None):
         """`layout` of a free object (free joint `joint`) at rand_vec[0:3] with the goal at rand_vec[3:6];
         no fixture moves. `on_table`: both at the object's settled height instead (the vector's z
-        entries ignored, as Meta-World's push families do)."""
+        entries ignored, as Meta-World's push families do). `z`: the object at this height instead of
+        rand_vec[2] (Meta-World's `init_config` height, e.g. box-close's lid, soccer's ball); the goal
+        keeps rand_vec[5]."""
+        if on_table and z is not None:
+            raise ValueError("object_and_goal_layout: pass on_table or z, not both")
         address = self.qpos_address(joint)
         obj_init, target = jnp.asarray(rand_vec[0:3]), jnp.asarray(rand_vec[3:6])
         if on_table:
             z_rest = settled_qpos[address + 2]  # the object sinks ~0.6 mm into the table while settling
             obj_init, target = obj_init.at[2].set(z_rest), target.at[2].set(z_rest)
+        if z is not None:
+            obj_init = obj_init.at[2].set(z)
         qpos = settled_qpos.at[address : address + 3].set(obj_init)
         return qpos, {}, {"target_pos": target, "obj_init_pos": obj_init}
 

@@ -76,12 +76,10 @@ class BoxCloseV3(SawyerEnv):
     def layout(self, rand_vec, settled_qpos):
         # The lid keeps its settled orientation (Meta-World's also carries the few 1e-3 that the moved box
         # gives it during the extra step; docs/tasks.md); the box goes to the goal's xy at its own height 0.
-        lid = self.qpos_address("lidjoint")
-        obj_init = jnp.array([rand_vec[0], rand_vec[1], LID_Z])
-        qpos = settled_qpos.at[lid : lid + 3].set(obj_init)
-        target = rand_vec[3:6]
+        qpos, _, episode = self.object_and_goal_layout("lidjoint", rand_vec, settled_qpos, z=LID_Z)
+        target = episode["target_pos"]
         box = jnp.array([target[0], target[1], 0.0])
-        return qpos, {"boxbody": box}, {"target_pos": target, "obj_init_pos": obj_init}
+        return qpos, {"boxbody": box}, episode
 
     def object_pose(self, data):
         body = self.mj_model.body("top_link").id

@@ -63,11 +63,8 @@ class SoccerV3(SawyerEnv):
         return scene.SceneSpec(name=self.name, bodies=SOCCER_BODIES, pairs=SOCCER_PAIRS, cone="elliptic", condim=4)
 
     def layout(self, rand_vec, settled_qpos):
-        ball = self.qpos_address("objjoint")
-        obj_init = jnp.array([rand_vec[0], rand_vec[1], BALL_Z])
-        qpos = settled_qpos.at[ball : ball + 3].set(obj_init)
-        target = rand_vec[3:6]
-        return qpos, {"goal_whole": target}, {"target_pos": target, "obj_init_pos": obj_init}
+        qpos, _, episode = self.object_and_goal_layout("objjoint", rand_vec, settled_qpos, z=BALL_Z)
+        return qpos, {"goal_whole": episode["target_pos"]}, episode
 
     def object_pose(self, data):
         body = self.mj_model.body("soccer_ball").id
