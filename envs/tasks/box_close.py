@@ -35,7 +35,7 @@ LID_Z = 0.02  # init_config obj_init_pos z: the lid's frame (`boxbodytop`) heigh
 # friction); the lid's meshes have MuJoCo's defaults, but the boxes and capsules inside them carry most
 # contacts, so the plate's hull box gets `top_col`'s. The box is envs/objects/bin.py's.
 HANDLE_RADIUS = 0.008 + 0.001  # the bar capsule's radius plus the pads' and claws' margin
-_COL = 'friction="1 0.005 0.0001" solref="0.01 1" solimp="0.99 0.99 0.01" contype="0" conaffinity="0"'
+_COL = scene.object_contact()
 BOX_BODIES = f"""
     <body name="boxbody" pos="0 0.8 0">
       <body name="box">
@@ -76,12 +76,10 @@ class BoxCloseV3(SawyerEnv):
     def layout(self, rand_vec, settled_qpos):
         # The lid keeps its settled orientation (Meta-World's also carries the few 1e-3 that the moved box
         # gives it during the extra step; docs/tasks.md); the box goes to the goal's xy at its own height 0.
-        lid = self.qpos_address("lidjoint")
-        obj_init = jnp.array([rand_vec[0], rand_vec[1], LID_Z])
-        qpos = settled_qpos.at[lid : lid + 3].set(obj_init)
-        target = rand_vec[3:6]
+        qpos, _, episode = self.object_and_goal_layout("lidjoint", rand_vec, settled_qpos, z=LID_Z)
+        target = episode["target_pos"]
         box = jnp.array([target[0], target[1], 0.0])
-        return qpos, {"boxbody": box}, {"target_pos": target, "obj_init_pos": obj_init}
+        return qpos, {"boxbody": box}, episode
 
     def object_pose(self, data):
         body = self.mj_model.body("top_link").id
