@@ -339,6 +339,11 @@ def test_drawer_close_push_on_matches_recorded_metaworld():
 
 
 NOISY_TOLERANCE = 0.1  # success-rate margin below Meta-World's (2 of 20 episodes)
+NOISY_STEPS = 3  # a first success "at Meta-World's step": within this many steps of it
+# Per set: (success-rate margin below Meta-World's, episodes that must succeed at Meta-World's step or None).
+# shelf-place is strict (benchmarks/RESULTS.md §13): 20/20 as in Meta-World, 18 at its step (tasks 5 and 14
+# take another path: 104 vs 145 and 113 vs 98).
+NOISY_CHECKS = {"push-v3/issue19": (NOISY_TOLERANCE, None), "push-v3/mt1": (NOISY_TOLERANCE, None), "shelf-place-v3/mt1": (0.0, 18)}
 
 
 def _noisy_expert_set(key: str) -> dict:
@@ -360,8 +365,10 @@ def test_noisy_expert_success_matches_recorded_metaworld(get_family_env, key):
     `noisy_expert.json` (scripts/record_metaworld_reference.py --only noisy_expert; issue 19 item 5): per
     set, 20 episodes, episode e on task vector rand_vec[e] with noise `default_rng([0, crc32(task), e])
     .normal(0, 0.1, (500, 4))` added to the expert's action; success at any step of 500. Ours must reach
-    Meta-World's success rate within NOISY_TOLERANCE. "push-v3/issue19" is the issue's push task under 20
-    noise draws (before the fix, benchmarks/RESULTS.md §13: 16/20 here against Meta-World's 20/20).
+    Meta-World's success rate within the set's margin in NOISY_CHECKS (shelf-place: equal) and, where it
+    names a count, that many episodes must succeed within NOISY_STEPS of Meta-World's step.
+    "push-v3/issue19" is the issue's push task under 20 noise draws (before the fix, benchmarks/RESULTS.md
+    §13: 16/20 here against Meta-World's 20/20); shelf-place was 19/20 before its fix (task 14 failed).
     """
     import zlib
 
@@ -389,10 +396,13 @@ def test_noisy_expert_success_matches_recorded_metaworld(get_family_env, key):
         if (first > 0).all():
             break
     rate = (first > 0).mean()
-    assert rate >= ref["success_rate"] - NOISY_TOLERANCE, (
-        f"{key}: ours {rate:.0%} (first-success steps {first.tolist()}), Meta-World {ref['success_rate']:.0%} "
-        f"({ref['first_success_steps']})"
-    )
+    tolerance, at_step = NOISY_CHECKS[key]
+    steps = f"first-success steps {first.tolist()}, Meta-World's {ref['first_success_steps']}"
+    assert rate >= ref["success_rate"] - tolerance, f"{key}: ours {rate:.0%}, Meta-World {ref['success_rate']:.0%} ({steps})"
+    if at_step is not None:
+        mw = np.asarray(ref["first_success_steps"])
+        near = ((first > 0) & (mw > 0) & (np.abs(first - mw) <= NOISY_STEPS)).sum()
+        assert near >= at_step, f"{key}: {near} episodes within {NOISY_STEPS} steps of Meta-World's, need {at_step} ({steps})"
 
 
 def test_stick_push_touching_matches_recorded_metaworld():

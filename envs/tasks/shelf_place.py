@@ -2,18 +2,29 @@
 
 The cube (half-size 2 cm, 10 g) has Meta-World's inertia of 1e5, so it effectively only translates. The
 shelf (`shelf`, placed per task) is visual except its middle board, which the cube collides with so a
-cube released there rests on it. Measured in Meta-World under the scripted policy, only the table and
-the fingers touch the cube (success comes while the cube is still held, above the board).
+cube released there rests on it. Measured in Meta-World (per substep, its first 20 MT1 tasks, scripted and
+noisy expert): the table and the fingers touch the cube; the middle board touches it in 6 scripted and 2
+noisy episodes (a cube that slips out over the board), the right claw/pad the middle board only late in 3
+(two of them Meta-World's own scripted failures); the other shelf boxes are never touched.
+
+The grasp follows Meta-World's: its elliptic friction cone, and the fingers touch a copy of the cube grown
+by the pads' 1 mm margin (`objGeom_fingers`; MJX makes no margin contacts). Without the margin the cube
+sits 3 mm lower between the fingers from lift-off; with a pyramidal cone it slides further; under action
+noise either alone lets it pass the expert's re-grasp threshold on a task Meta-World completes
+(benchmarks/RESULTS.md §13; Meta-World itself with a pyramidal cone fails the same task). The pairs keep
+condim 3 where Meta-World's cube contacts have 4: torsional friction cannot act on a cube that cannot turn
+(measured: the same first-success steps on 60 noisy and noise-free expert episodes; ~13 % faster).
 """
 
 import jax.numpy as jnp
 
 from envs import rewards, scene
-from envs.sawyer import SawyerEnv
 from envs.registry import register
+from envs.sawyer import SawyerEnv
 
 TARGET_RADIUS = 0.05
 GOAL_HEIGHT = 0.3  # the goal site above the shelf body: shelf = task goal - (0, 0, 0.3)
+FINGER_MARGIN = 0.001  # Meta-World's pads and claws touch from 1 mm away (their margin; MJX makes no margin contacts)
 
 _COL = 'contype="0" conaffinity="0" solref="0.01 1" solimp="0.99 0.99 0.01"'
 _VIS = 'contype="0" conaffinity="0" rgba=".6 .45 .3 1"'
@@ -22,6 +33,8 @@ SHELF_BODIES = f"""
       <freejoint name="objjoint"/>
       <inertial pos="0 0 0" mass="0.01" diaginertia="100000 100000 100000"/>
       <geom name="objGeom" type="box" size="0.02 0.02 0.02" rgba="0 0 1 1" friction="2 0.1 0.002" {_COL}/>
+      <geom name="objGeom_fingers" type="box" size="{0.02 + FINGER_MARGIN:g} {0.02 + FINGER_MARGIN:g} {0.02 + FINGER_MARGIN:g}"
+            rgba="0 0 0 0" friction="2 0.1 0.002" {_COL}/>
     </body>
     <body name="shelf" pos="0 0.8 0">
       <geom name="shelf_board" type="box" pos="0 -0.015 0.24" size="0.1 0.095 0.01" rgba=".6 .45 .3 1"
@@ -47,8 +60,8 @@ class ShelfPlaceV3(SawyerEnv):
     min_object_goal_xy = 0.1  # Meta-World redraws while cube and goal are within 10 cm (never, in range)
 
     def scene_spec(self):
-        pairs = (("table_top", "objGeom"),) + scene.finger_pairs("objGeom") + (("objGeom", "shelf_board"),)
-        return scene.SceneSpec(name=self.name, bodies=SHELF_BODIES, pairs=pairs)
+        pairs = (("table_top", "objGeom"),) + scene.finger_pairs("objGeom_fingers") + (("objGeom", "shelf_board"),)
+        return scene.SceneSpec(name=self.name, bodies=SHELF_BODIES, pairs=pairs, cone="elliptic")
 
     def layout(self, rand_vec, settled_qpos):
         # The task vector's cube z is ignored: the cube keeps its settled height (and orientation).
