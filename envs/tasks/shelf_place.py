@@ -26,19 +26,19 @@ TARGET_RADIUS = 0.05
 GOAL_HEIGHT = 0.3  # the goal site above the shelf body: shelf = task goal - (0, 0, 0.3)
 FINGER_MARGIN = 0.001  # Meta-World's pads and claws touch from 1 mm away (their margin; MJX makes no margin contacts)
 
-_COL = 'contype="0" conaffinity="0" solref="0.01 1" solimp="0.99 0.99 0.01"'
-_VIS = 'contype="0" conaffinity="0" rgba=".6 .45 .3 1"'
+_CUBE_COL = scene.object_contact("2 0.1 0.002")
+_VIS = f'{scene.VISUAL} rgba=".6 .45 .3 1"'
 SHELF_BODIES = f"""
     <body name="obj" pos="0 0.6 0.02">
       <freejoint name="objjoint"/>
       <inertial pos="0 0 0" mass="0.01" diaginertia="100000 100000 100000"/>
-      <geom name="objGeom" type="box" size="0.02 0.02 0.02" rgba="0 0 1 1" friction="2 0.1 0.002" {_COL}/>
+      <geom name="objGeom" type="box" size="0.02 0.02 0.02" rgba="0 0 1 1" {_CUBE_COL}/>
       <geom name="objGeom_fingers" type="box" size="{0.02 + FINGER_MARGIN:g} {0.02 + FINGER_MARGIN:g} {0.02 + FINGER_MARGIN:g}"
-            rgba="0 0 0 0" friction="2 0.1 0.002" {_COL}/>
+            rgba="0 0 0 0" {_CUBE_COL}/>
     </body>
     <body name="shelf" pos="0 0.8 0">
       <geom name="shelf_board" type="box" pos="0 -0.015 0.24" size="0.1 0.095 0.01" rgba=".6 .45 .3 1"
-            friction="1 0.005 0.0001" {_COL}/>
+            {scene.object_contact()}/>
       <geom type="box" pos="-0.11 0 0.32" size="0.01 0.1 0.32" {_VIS}/>
       <geom type="box" pos="0.11 0 0.32" size="0.01 0.1 0.32" {_VIS}/>
       <geom type="box" pos="0 0 0.65" size="0.12 0.1 0.01" {_VIS}/>
