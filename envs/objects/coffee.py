@@ -46,18 +46,31 @@ FREE_MUG = f"""
     </body>
 """
 
-# The machine: main and upper blocks, the button housing (four boxes around the button) and the spout,
-# visual unless a task pairs them. `button_housing` is the housing's lower box (machine-local y -0.183 to
-# -0.083, z 0.23 to 0.266), which coffee-button's left finger meets while the hand presses the button.
-_MACHINE_GEOMS = f"""
-      <geom type="box" pos="0 0 0.115" size="0.1 0.098 0.115" rgba="0.38 0.19 0.2 1" contype="0" conaffinity="0"/>
-      <geom type="box" pos="0 0 0.3" size="0.1 0.098 0.07" rgba="0.38 0.19 0.2 1" contype="0" conaffinity="0"/>
+# The machine. Meta-World's main and upper blocks (box (0, 0, 0.115) half-size (0.1, 0.098, 0.115) and box
+# (0, 0, 0.3) half-size (0.1, 0.098, 0.07)) are one box here, `machine_block`, their exact union (z 0 to 0.37).
+# In front of its upper part stands the button housing, four boxes around the button (machine-local y -0.183 to
+# -0.083, z 0.23 to 0.37); `button_housing` is its lower box (z 0.23 to 0.266), which coffee-button's left finger
+# meets while the hand presses the button. The mug families, which leave the button out, have the housing as one
+# box, `machine_housing`, the union of the four and the hole between them (where Meta-World's button stands).
+# The spout (a 3.2 cm cylinder below the housing) is visual. The gripper collides with the block and the
+# housing as in Meta-World, whose `cm_col` geoms all collide: a learned policy could otherwise drive the hand
+# through the machine (the experts never touch it: docs/tasks.md).
+_MACHINE_BLOCK = f"""
+      <geom name="machine_block" type="box" pos="0 0 0.185" size="0.1 0.098 0.185" rgba="0.38 0.19 0.2 1" {_COL}/>
+      <geom type="cylinder" pos="0 -0.141 0.152" size="0.016 0.041" rgba="0.5 0.5 0.5 1" contype="0" conaffinity="0"/>
+"""
+_HOUSING_AROUND_BUTTON = f"""
       <geom type="box" pos="0 -0.133 0.352" size="0.1 0.05 0.018" rgba="0.2 0.2 0.2 1" contype="0" conaffinity="0"/>
       <geom name="button_housing" type="box" pos="0 -0.133 0.248" size="0.1 0.05 0.018" rgba="0.2 0.2 0.2 1" {_COL}/>
       <geom type="box" pos="0.069 -0.133 0.3" size="0.031 0.05 0.035" rgba="0.2 0.2 0.2 1" contype="0" conaffinity="0"/>
       <geom type="box" pos="-0.069 -0.133 0.3" size="0.031 0.05 0.035" rgba="0.2 0.2 0.2 1" contype="0" conaffinity="0"/>
-      <geom type="cylinder" pos="0 -0.141 0.152" size="0.016 0.041" rgba="0.5 0.5 0.5 1" contype="0" conaffinity="0"/>
 """
+_HOUSING_SOLID = f"""
+      <geom name="machine_housing" type="box" pos="0 -0.133 0.3" size="0.1 0.05 0.07" rgba="0.2 0.2 0.2 1" {_COL}/>
+"""
+# The gripper against the machine (`MACHINE_PAIRS`: the mug families; coffee-button pairs the block only).
+MACHINE_BLOCK_PAIRS = (("hand_box", "machine_block"),) + scene.finger_pairs("machine_block")
+MACHINE_PAIRS = MACHINE_BLOCK_PAIRS + (("hand_box", "machine_housing"),) + scene.finger_pairs("machine_housing")
 # The button (body `cmbutton`, 0.1 kg) on slide `goal_slidey` (+y, range [0, 0.03], damping 1, armature
 # 0.001; no spring: it stays where it is pushed). Meta-World's collision geom is a cylinder (r 3.2 cm,
 # half-length 3 cm along y); the hand box and the fingers press `coffee_button`, a box with the same front
@@ -78,14 +91,15 @@ def machine_body(button: bool = False, static_mug: bool = False) -> str:
     """MJCF of the coffee machine, body `coffee_machine` at Meta-World's default pose (0, 0.9, 0).
 
     Args:
-      button: include the button on its slide (coffee-button); the mug families leave it out (under their
-        experts the hand brushes it on < 2 steps per episode, measured in Meta-World).
+      button: include the button on its slide, in the four-box housing (coffee-button); the mug families leave
+        it out (under their experts the hand brushes it on < 2 steps per episode, measured in Meta-World) and
+        have the housing as one box.
       static_mug: a mug standing under the spout, fixed to the machine (coffee-button: Meta-World's free mug
         rests there and nothing touches it).
     """
     mug = f'<body name="mug" pos="{" ".join(str(v) for v in COFFEE_GOAL)}">{_MUG_GEOMS}</body>' if static_mug else ""
     return f"""
-    <body name="coffee_machine" pos="0 0.9 0">{_MACHINE_GEOMS}{_BUTTON_BODY if button else ""}{mug}
+    <body name="coffee_machine" pos="0 0.9 0">{_MACHINE_BLOCK}{_HOUSING_AROUND_BUTTON + _BUTTON_BODY if button else _HOUSING_SOLID}{mug}
     </body>
 """
 
@@ -107,7 +121,7 @@ class MugEnv(SawyerEnv):
         raise NotImplementedError
 
     def scene_spec(self):
-        pairs = (("table_top", "mugGeom"),) + scene.finger_pairs("mugSide")
+        pairs = (("table_top", "mugGeom"),) + scene.finger_pairs("mugSide") + MACHINE_PAIRS
         return scene.SceneSpec(name=self.name, bodies=FREE_MUG + machine_body(), pairs=pairs, cone=self.cone, condim=self.condim)
 
     def layout(self, rand_vec, settled_qpos):

@@ -5,13 +5,15 @@ The machine (envs/objects/coffee.py) stands at the task vector with its button; 
 the spout is touched by nothing but the table, so it stands there fixed to the machine. Contacts (measured in
 Meta-World under the expert): the hand and the left finger press the button, and the left finger meets the
 front of the button housing's lower box, which stops the hand; so the hand box and the fingers pair with
-the button, the fingers with that box.
+the button, the fingers with that box. The gripper also collides with the machine's block (a learned policy
+could otherwise pass through it); the rest of the housing is visual (the button's 3 cm travel and the lower
+box stop the fingers in front of it).
 """
 
 import jax.numpy as jnp
 
 from envs import rewards, scene
-from envs.objects.coffee import BUTTON_START, BUTTON_TRAVEL, machine_body
+from envs.objects.coffee import BUTTON_START, BUTTON_TRAVEL, MACHINE_BLOCK_PAIRS, machine_body
 from envs.registry import register
 from envs.sawyer import SawyerEnv
 
@@ -30,7 +32,7 @@ class CoffeeButtonV3(SawyerEnv):
     hand_init_pos = (0.0, 0.4, 0.2)
 
     def scene_spec(self):
-        pairs = (("hand_box", "coffee_button"),) + scene.finger_pairs("coffee_button", "button_housing")
+        pairs = (("hand_box", "coffee_button"),) + scene.finger_pairs("coffee_button", "button_housing") + MACHINE_BLOCK_PAIRS
         return scene.SceneSpec(name=self.name, bodies=machine_body(button=True, static_mug=True), pairs=pairs)
 
     def layout(self, rand_vec, settled_qpos):
