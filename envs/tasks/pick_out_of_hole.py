@@ -1,9 +1,14 @@
 """pick-out-of-hole-v3 (`SawyerPickOutOfHoleEnvV3`, sawyer_pick_out_of_hole.xml; docs/tasks.md): pick the cylinder
 up out of a 5.4 cm deep hole in a raised table and carry it to a goal in the air (within 7 cm).
 
-The raised table (four boxes on the table, surface z 0.054, around a 30 x 30 cm hole whose floor is the table
-top) is visual: under the expert the hand stays inside the hole, and only the table top (the floor) touches the
-cylinder and the fingers (measured). The cylinder is envs/objects/cylinder.py's, as light as Meta-World's (10 g,
+The raised table: four boxes on the table, surface z 0.054, around a 30 x 30 cm hole whose floor is the table
+top. Under the expert the hand stays inside the hole, and only the table top (the floor) touches the cylinder
+and the fingers (measured), but every goal lies above the front box (y < 0.65), so a policy could drag the
+cylinder (and the fingers) out of the hole through the hole's front wall, which Meta-World's collision stops:
+the front box (`raised_front`, Meta-World's `table_col` contact parameters: solref (0.005, 0.1), solimp (0.9,
+0.95, 0.001)) collides with the fingers, which hold the cylinder. (Not with the cylinder: MJX has no
+box-cylinder collision, and its side capsule reaches 2 cm below the cylinder's base.) The side and back boxes,
+away from every goal, are visual. The cylinder is envs/objects/cylinder.py's, as light as Meta-World's (10 g,
 inertia 1e5: it stays upright), with the cylinder families' elliptic cone and condim 4.
 """
 
@@ -17,10 +22,11 @@ TARGET_RADIUS = 0.05  # SawyerXYZEnv.TARGET_RADIUS (the task's own `_TARGET_RADI
 FUNNEL_RADIUS = 0.03  # Meta-World's `threshold`: the reward's floor is 0 within this xy distance of the hole's cylinder
 PINCHED = 0.33  # obs[3] below this: the gripper is closed on nothing (Meta-World's `pinched_without_obj`)
 
-# sawyer_pick_out_of_hole.xml: the raised table's boxes (body at (0, 0.6, 0)), visual here.
-RAISED_TABLE = """
+# sawyer_pick_out_of_hole.xml: the raised table's boxes (body at (0, 0.6, 0)); the front one collides.
+_TABLE_COL = 'friction="1 0.005 0.0001" solref="0.005 0.1" solimp="0.9 0.95 0.001" contype="0" conaffinity="0"'
+RAISED_TABLE = f"""
     <body name="raised_table" pos="0 0.6 0">
-      <geom type="box" pos="0 -0.175 0.027" size="0.7 0.225 0.027" rgba="0.6 0.45 0.3 1" contype="0" conaffinity="0"/>
+      <geom name="raised_front" type="box" pos="0 -0.175 0.027" size="0.7 0.225 0.027" rgba="0.6 0.45 0.3 1" {_TABLE_COL}/>
       <geom type="box" pos="0 0.375 0.027" size="0.15 0.025 0.027" rgba="0.6 0.45 0.3 1" contype="0" conaffinity="0"/>
       <geom type="box" pos="-0.425 0.225 0.027" size="0.275 0.175 0.027" rgba="0.6 0.45 0.3 1" contype="0" conaffinity="0"/>
       <geom type="box" pos="0.425 0.225 0.027" size="0.275 0.175 0.027" rgba="0.6 0.45 0.3 1" contype="0" conaffinity="0"/>
@@ -39,7 +45,7 @@ class PickOutOfHoleV3(CylinderEnv):
     mocap_low = (-0.5, 0.40, -0.05)  # Meta-World's hand_low: the fingers reach the hole's floor
     cylinder_body = cylinder_body(0.01, 1e5)
     extra_bodies = RAISED_TABLE
-    extra_pairs = scene.finger_pairs("table_top")
+    extra_pairs = scene.finger_pairs("table_top", "raised_front")
 
     def layout(self, rand_vec, settled_qpos):
         return self.object_and_goal_layout("objjoint", rand_vec, settled_qpos)
