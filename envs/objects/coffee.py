@@ -52,9 +52,11 @@ FREE_MUG = f"""
 # -0.083, z 0.23 to 0.37); `button_housing` is its lower box (z 0.23 to 0.266), which coffee-button's left finger
 # meets while the hand presses the button. The mug families, which leave the button out, have the housing as one
 # box, `machine_housing`, the union of the four and the hole between them (where Meta-World's button stands).
-# The spout (a 3.2 cm cylinder below the housing) is visual. The gripper collides with the block and the
-# housing as in Meta-World, whose `cm_col` geoms all collide: a learned policy could otherwise drive the hand
-# through the machine (the experts never touch it: docs/tasks.md).
+# The spout (a 3.2 cm cylinder below the housing) is visual. Meta-World's `cm_col` geoms all collide; the experts
+# never touch the block or the housing (docs/tasks.md). coffee-button pairs the gripper with the block. The mug
+# families do not pair them: `MACHINE_PAIRS` (hand box and fingers against block and housing, 6 box-box pairs)
+# cut their step rate to 0.30x (docs/tasks.md), and there the machine stands 12 cm behind the mug, away from
+# every path to the goal, so passing through it gains a policy nothing.
 _MACHINE_BLOCK = f"""
       <geom name="machine_block" type="box" pos="0 0 0.185" size="0.1 0.098 0.185" rgba="0.38 0.19 0.2 1" {_COL}/>
       <geom type="cylinder" pos="0 -0.141 0.152" size="0.016 0.041" rgba="0.5 0.5 0.5 1" contype="0" conaffinity="0"/>
@@ -68,7 +70,7 @@ _HOUSING_AROUND_BUTTON = f"""
 _HOUSING_SOLID = f"""
       <geom name="machine_housing" type="box" pos="0 -0.133 0.3" size="0.1 0.05 0.07" rgba="0.2 0.2 0.2 1" {_COL}/>
 """
-# The gripper against the machine (`MACHINE_PAIRS`: the mug families; coffee-button pairs the block only).
+# The gripper against the machine: the block (coffee-button), the block and the housing (the mug families; unused).
 MACHINE_BLOCK_PAIRS = (("hand_box", "machine_block"),) + scene.finger_pairs("machine_block")
 MACHINE_PAIRS = MACHINE_BLOCK_PAIRS + (("hand_box", "machine_housing"),) + scene.finger_pairs("machine_housing")
 # The button (body `cmbutton`, 0.1 kg) on slide `goal_slidey` (+y, range [0, 0.03], damping 1, armature
@@ -121,7 +123,7 @@ class MugEnv(SawyerEnv):
         raise NotImplementedError
 
     def scene_spec(self):
-        pairs = (("table_top", "mugGeom"),) + scene.finger_pairs("mugSide") + MACHINE_PAIRS
+        pairs = (("table_top", "mugGeom"),) + scene.finger_pairs("mugSide")
         return scene.SceneSpec(name=self.name, bodies=FREE_MUG + machine_body(), pairs=pairs, cone=self.cone, condim=self.condim)
 
     def layout(self, rand_vec, settled_qpos):
