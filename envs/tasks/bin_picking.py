@@ -4,11 +4,7 @@ Both bins are envs/objects/bin.py's open box, fixed: `bin_start` at (-0.12, 0.7,
 (0.12, 0.7, 0), whose origin (the bottom's centre on the table) is the target. Measured in Meta-World under
 the scripted policy (5 episodes): the cube touches only the start bin's bottom and the pads and claws
 (success comes as the cube is lowered into the goal bin, before it lands). The pairs: those, and the
-cube against the goal bin's bottom and the table (where a released cube lands). The cube also collides with
-the walls between the bins (the start bin's +x wall, the goal bin's -x wall: a policy could otherwise drag it
-along the bottoms from bin to bin, which Meta-World's walls stop) and with the start bin's -x wall (the cube's
-range reaches 1 cm into both of the start bin's x walls, which push it out in Meta-World). The other walls and
-the fingers against all walls are visual.
+cube against the goal bin's bottom and the table (where a released cube lands); the bins' walls are visual.
 """
 
 import jax.numpy as jnp
@@ -38,13 +34,13 @@ BIN_BODIES = f"""
       <geom name="objGeom" type="box" size="0.02 0.02 0.02" rgba="0 .6 .2 1" {_COL}/>
     </body>
     <body name="bin_start" pos="{_fmt(BIN_START)}">
-        {open_box_geoms("bin_start", ("bottom", "left", "right"), ".6 .15 .15 1")}
+        {open_box_geoms("bin_start", ("bottom",), ".6 .15 .15 1")}
     </body>
     <body name="bin_goal" pos="{_fmt(BIN_GOAL)}">
-        {open_box_geoms("bin_goal", ("bottom", "left"), ".15 .15 .6 1")}
+        {open_box_geoms("bin_goal", ("bottom",), ".15 .15 .6 1")}
     </body>
 """
-BIN_PAIRS = tuple(("objGeom", g) for g in ("bin_start_bottom", "bin_goal_bottom", "bin_start_left", "bin_start_right", "bin_goal_left")) + (("table_top", "objGeom"),) + scene.finger_pairs("objGeom")
+BIN_PAIRS = tuple(("objGeom", g) for g in ("bin_start_bottom", "bin_goal_bottom")) + (("table_top", "objGeom"),) + scene.finger_pairs("objGeom")
 
 
 @register
