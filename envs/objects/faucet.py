@@ -3,12 +3,8 @@ that places it, observes its handle and computes the two families' common reward
 
 The faucet (`faucetBase`) is a fixture placed per task (its `body_pos`). Its head turns on hinge `knob_Joint_1`
 (axis z, range +-1.57, damping 2, armature 0.001) with the handle, a capsule (r 1.7 cm, half-length 5.5 cm)
-pointing along -y. Under both experts the claws and pads touch only the handle capsule (measured, 5 episodes
-each), but Meta-World's column and head collide too, and a learned policy could push through them; here they are
-one vertical capsule, `faucet_post` (r 3.2 cm, the head's radius, from the base to the head's top: z 0.017 to
-0.145; it overfills the 1.7 cm column by 1.5 cm, below the handle), on the static link (the head turns about its
-axis), against the hand box and the fingers. The flat base disc (1.8 cm tall) and the handle's root (inside the
-post) stay visual.
+pointing along -y. Meta-World's other collision geoms (base and column cylinders, the head, the handle's root)
+are visual here: under both experts the claws and pads touch only the handle capsule (measured, 5 episodes each).
 """
 
 import jax.numpy as jnp
@@ -33,7 +29,6 @@ FAUCET_BODIES = f"""
         <inertial pos="0 0 0.02981965" mass="0.19955397" diaginertia="0.00025341 0.00025341 0.00013814"/>
         <geom type="cylinder" pos="0 0 0.009" size="0.046 0.009" rgba="0.7 0.7 0.7 1" contype="0" conaffinity="0"/>
         <geom type="cylinder" pos="0 0 0.061" size="0.017 0.044" rgba="0.7 0.7 0.7 1" contype="0" conaffinity="0"/>
-        <geom name="faucet_post" type="capsule" pos="0 0 0.081" size="0.032 0.032" rgba="0.7 0.7 0.7 0" {scene.object_contact()}/>
         <body name="faucet_link2" pos="0 0 0.124">
           <inertial pos="0 -0.05744999 0.001" quat="0.50003161 0.49996839 -0.49996839 0.50003161" mass="0.26813074"
                     diaginertia="1.1533695e-03 1.13758489e-03 6.82777746e-05"/>
@@ -67,7 +62,7 @@ class FaucetEnv(SawyerEnv):
     reach_offset: tuple[float, float, float]
 
     def scene_spec(self):
-        pairs = scene.finger_pairs("faucet_handle") + (("hand_box", "faucet_post"),) + scene.finger_pairs("faucet_post")
+        pairs = scene.finger_pairs("faucet_handle")
         return scene.SceneSpec(name=self.name, bodies=FAUCET_BODIES, pairs=pairs, cone=FAUCET_CONE, condim=FAUCET_CONDIM)
 
     def layout(self, rand_vec, settled_qpos):
