@@ -3,10 +3,8 @@ until the point on its rim that starts nearest the robot has swung round to with
 
 The dial base (`dial`) is a fixture placed per task (its `body_pos`); the knob turns on hinge `knob_Joint_1`.
 Meta-World's dial collides through two geoms, the disc (a cylinder, r 5 cm) and the knob's bar across it (a
-box). Under the expert the claws and pads touch only the bar (measured), but a policy could push the fingers down
-through the disc (and in Meta-World turn the dial by its rim), so the fingers pair with the bar and with
-`dial_disc`, a 16-sided prism circumscribing the disc (`scene.cylinder_mesh_asset`: MJX has no box-cylinder
-collision; its flat sides are 1 mm inside the circle).
+box); under the expert the claws and pads touch only the bar (measured), so the fingers pair with the bar
+alone and the disc is visual.
 """
 
 import jax.numpy as jnp
@@ -29,7 +27,6 @@ DIAL_BODIES = f"""
                   diaginertia="0.00041804 0.00034161 0.00028942"/>
         <joint name="knob_Joint_1" type="hinge" axis="0 0 1" range="-3.14 3.14" damping="1" armature="0.001"/>
         <geom type="cylinder" pos="0 0 0.018" size="0.05 0.018" rgba="0.35 0.35 0.35 1" contype="0" conaffinity="0"/>
-        <geom name="dial_disc" type="mesh" mesh="dial_disc" pos="0 0 0.018" rgba="0.35 0.35 0.35 0" {scene.object_contact()}/>
         <geom name="knob_bar" type="box" pos="0 0 0.051" size="0.015 0.046 0.015" rgba="0.35 0.35 0.35 1"
               {scene.object_contact()}/>
         <geom type="box" pos="0 -0.038 0.062" size="0.004 0.01 0.006" rgba="0.6 0 0 1" contype="0" conaffinity="0"/>
@@ -49,8 +46,7 @@ class DialTurnV3(SawyerEnv):
     reference_episode_keys = ("dial_push_position",)
 
     def scene_spec(self):
-        return scene.SceneSpec(name=self.name, bodies=DIAL_BODIES, pairs=scene.finger_pairs("knob_bar", "dial_disc"),
-                               assets=scene.cylinder_mesh_asset("dial_disc", 0.05, 0.018))
+        return scene.SceneSpec(name=self.name, bodies=DIAL_BODIES, pairs=scene.finger_pairs("knob_bar"))
 
     def layout(self, rand_vec, settled_qpos):
         # The knob stays at q = 0 (the settle's; Meta-World does not reset it either, and nothing moved it).
