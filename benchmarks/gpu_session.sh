@@ -21,14 +21,15 @@
 #   bash benchmarks/gpu_session.sh --split-warp /path/to/warp_lang-1.19.0-py3-none-manylinux_2_28_x86_64.whl
 #       -> .whl/warp/part-00 .. part-03 (<= 40 MB each), .whl/warp/SHA256SUMS (the wheel's sha256) and
 #          .whl/warp/PARTS (the parts' names)
+#   run(command="OUT=$OUT bash benchmarks/gpu_session.sh '<cmd>' ...", carry=[".whl/gpu312"])
 #   run(command="bash benchmarks/gpu_session.sh --stage-warp", carry=[".whl/warp/part-00", ".whl/warp/SHA256SUMS", ".whl/warp/PARTS"])
 #   ... the same for part-01 and part-02 ...
-#   run(command="OUT=$OUT bash benchmarks/gpu_session.sh '<cmd>' ...", carry=[".whl/warp/part-03", ".whl/warp/SHA256SUMS", ".whl/warp/PARTS", ".whl/gpu312"])
+#   run(command="OUT=$OUT bash benchmarks/gpu_session.sh '<cmd>' ...", carry=[".whl/warp/part-03", ".whl/warp/SHA256SUMS", ".whl/warp/PARTS"])
 # Every call stages the parts it carries under /tmp/warp_parts (--stage-warp: and does nothing else),
 # so the calls that stage parts can run commands too (the parts in any order); the call that brings
 # the last part PARTS names reassembles and installs the wheel (a wrong sha256 is an error naming the
-# staged parts). The working tree travels with every call (~15 MB): a 40 MB part and .whl/gpu312
-# (18 MB) do not fit one call's 64 MiB together, the last, smaller part does.
+# staged parts). The working tree travels with every call (20.6 MB tracked on 2026-12-15): no part fits
+# one call's 64 MiB beside .whl/gpu312 (18 MB; the last part is 29 MB), so the wheels go first, alone.
 set -u
 WARP_PART_BYTES=40000000
 if [ "${1:-}" = --split-warp ]; then
