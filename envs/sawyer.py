@@ -236,6 +236,12 @@ class SawyerEnv:
         """
         raise NotImplementedError
 
+    def body_pose(self, data: mjx.Data, body: str) -> tuple[jax.Array, jax.Array]:
+        """A common `object_pose`: `body`'s origin (3,) and its raw MuJoCo (w, x, y, z) quaternion (4,), which
+        Meta-World observes as is for the objects whose `_get_quat_objects` reads `data.body(...).xquat`."""
+        body_id = self.mj_model.body(body).id
+        return data.xpos[body_id], data.xquat[body_id]
+
     def body_and_geom_pose(self, data: mjx.Data, body: str, geom: str) -> tuple[jax.Array, jax.Array]:
         """A common `object_pose`: `body`'s origin (3,) and `geom`'s orientation as a scipy (x, y, z, w) quaternion."""
         body_id, geom_id = self.mj_model.body(body).id, self.mj_model.geom(geom).id

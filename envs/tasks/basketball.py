@@ -67,8 +67,7 @@ class BasketballV3(SawyerEnv):
         return qpos, {"basket_goal": basket}, episode
 
     def object_pose(self, data):
-        body = self.mj_model.body("bsktball").id
-        return data.xpos[body], data.xquat[body]  # Meta-World observes the raw (w, x, y, z) body quat here
+        return self.body_pose(data, "bsktball")
 
     def reward(self, obs, action, live, episode):
         obj, tcp, obj_init = obs[4:7], live["tcp"], episode["obj_init_pos"]

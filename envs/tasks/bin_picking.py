@@ -63,8 +63,7 @@ class BinPickingV3(SawyerEnv):
         return qpos, {}, {"target_pos": jnp.asarray(BIN_GOAL, jnp.float32), "obj_init_pos": obj_init}
 
     def object_pose(self, data):
-        body = self.mj_model.body("obj").id
-        return data.xpos[body], data.xquat[body]  # Meta-World observes the raw (w, x, y, z) body quat
+        return self.body_pose(data, "obj")
 
     def reward(self, obs, action, live, episode):
         hand, obj, target, obj_init = obs[0:3], obs[4:7], episode["target_pos"], episode["obj_init_pos"]

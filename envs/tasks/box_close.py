@@ -82,8 +82,7 @@ class BoxCloseV3(SawyerEnv):
         return qpos, {"boxbody": box}, episode
 
     def object_pose(self, data):
-        body = self.mj_model.body("top_link").id
-        return data.xpos[body], data.xquat[body]  # Meta-World observes the raw (w, x, y, z) body quat
+        return self.body_pose(data, "top_link")
 
     def reward(self, obs, action, live, episode):
         hand, target = obs[0:3], episode["target_pos"]

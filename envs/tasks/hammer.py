@@ -90,12 +90,10 @@ class HammerV3(SawyerEnv):
         return qpos, {}, {"target_pos": target, "obj_init_pos": rand_vec}
 
     def object_pose(self, data):
-        body = self.mj_model.body("hammer").id
-        return data.xpos[body], data.xquat[body]  # Meta-World observes the raw (w, x, y, z) body quat
+        return self.body_pose(data, "hammer")
 
     def second_object_pose(self, data):
-        body = self.mj_model.body("nail_link").id
-        return data.xpos[body], data.xquat[body]
+        return self.body_pose(data, "nail_link")
 
     def live_extra(self, data):
         return {"nail": data.qpos[self.qpos_address("NailSlideJoint")]}

@@ -41,8 +41,7 @@ class HandInsertV3(SawyerEnv):
         return qpos, {}, {"target_pos": rand_vec[3:6], "obj_init_pos": obj_init}
 
     def object_pose(self, data):
-        body = self.mj_model.body("obj").id
-        return data.xpos[body], data.xquat[body]  # Meta-World observes the body's (w, x, y, z) quaternion as is
+        return self.body_pose(data, "obj")
 
     def reward(self, obs, action, live, episode):
         obj, tcp, target, obj_init = obs[4:7], live["tcp"], episode["target_pos"], episode["obj_init_pos"]

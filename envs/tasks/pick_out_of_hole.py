@@ -51,8 +51,7 @@ class PickOutOfHoleV3(CylinderEnv):
         return self.object_and_goal_layout("objjoint", rand_vec, settled_qpos)
 
     def object_pose(self, data):
-        body = self.mj_model.body("obj").id
-        return data.xpos[body], data.xquat[body]  # Meta-World observes the body's (w, x, y, z) quaternion as is
+        return self.body_pose(data, "obj")
 
     def reward(self, obs, action, live, episode):
         obj, tcp, target, obj_init = obs[4:7], live["tcp"], episode["target_pos"], episode["obj_init_pos"]

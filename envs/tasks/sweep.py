@@ -39,8 +39,7 @@ class SweepV3(SawyerEnv):
         return qpos, {}, {"target_pos": target, "obj_init_pos": obj_init}
 
     def object_pose(self, data):
-        body = self.mj_model.body("obj").id
-        return data.xpos[body], data.xquat[body]
+        return self.body_pose(data, "obj")
 
     def reward(self, obs, action, live, episode):
         obj, tcp, target, obj_init = obs[4:7], live["tcp"], episode["target_pos"], episode["obj_init_pos"]
