@@ -141,7 +141,53 @@ class SteppingProgram:
         return jax.block_until_ready(self.reset_fn()(tasks)), actions
 
 
-def measure_programs(programs: list[SteppingProgram], repeats: int, compile_only: bool = False) -> dict:
+class TimingTurn:
+    """Orders the timed runs of worker processes that build and compile side by side.
+
+    A mixed batch of many families (mixed:MT50: 50 programs) spends most of its wall-clock in serial
+    host work per family (model build, reset compile, trace; ~10 s a family on the GPU host), which one
+    process cannot overlap. `env_throughput.py --workers N` splits the families over N processes;
+    each calls `wait()` once compiled, which returns when every worker has compiled (so no compile
+    shares the host or the GPU's autotuner with a timed run) and the workers before it in `index`
+    order have called `done()`: the timed runs never overlap. A worker that fails calls `fail()`,
+    which makes the others' `wait()` raise instead of waiting for ever.
+
+    Args:
+      folder: an empty directory shared by the `count` workers (marker files).
+      index: this worker's place in the timing order, 0 .. count - 1.
+      count: the number of workers.
+    """
+
+    POLL_S = 0.2
+
+    def __init__(self, folder: str, index: int, count: int):
+        if not 0 <= index < count:
+            raise ValueError(f"turn index {index} must be in [0, {count})")
+        self.folder, self.index, self.count = Path(folder), index, count
+
+    def _mark(self, kind: str, index: int) -> Path:
+        return self.folder / f"{kind}-{index}"
+
+    def wait(self) -> None:
+        self._mark("compiled", self.index).touch()
+        while True:
+            failed = sorted(p.name for p in self.folder.glob("failed-*"))
+            if failed:
+                raise RuntimeError(f"worker(s) {', '.join(failed)} of this measurement failed; not timing")
+            compiled = all(self._mark("compiled", i).exists() for i in range(self.count))
+            if compiled and (self.index == 0 or self._mark("done", self.index - 1).exists()):
+                return
+            time.sleep(self.POLL_S)
+
+    def done(self) -> None:
+        self._mark("done", self.index).touch()
+
+    def fail(self) -> None:
+        self._mark("failed", self.index).touch()
+
+
+def measure_programs(programs: list[SteppingProgram], repeats: int, compile_only: bool = False,
+                     turn: TimingTurn | None = None) -> dict:
     """Compiles the programs' scans (traced one by one, XLA-compiled in parallel threads) and times
     running all of them back to back, `repeats` times after one warm-up; returns the timings (compile
     excluded from the step rates). Several programs measure a mixed batch with one program per
@@ -149,7 +195,8 @@ def measure_programs(programs: list[SteppingProgram], repeats: int, compile_only
     another, but compiled side by side.
 
     With `compile_only`, returns after the compile (trace/lower and compile times only): with JAX's
-    persistent compilation cache on, this fills the cache for a later timed run.
+    persistent compilation cache on, this fills the cache for a later timed run. With `turn`, the
+    warm-up and timed runs wait for this worker's turn (`TimingTurn`).
     """
     inputs = [program.inputs() for program in programs]
     t0 = time.perf_counter()
@@ -171,12 +218,16 @@ def measure_programs(programs: list[SteppingProgram], repeats: int, compile_only
             rewards.append(reward)
         return jax.block_until_ready(rewards)
 
+    if turn is not None:
+        turn.wait()
     run_all()  # warm-up
     times = []
     for _ in range(repeats):
         t = time.perf_counter()
         rewards = run_all()
         times.append(time.perf_counter() - t)
+    if turn is not None:
+        turn.done()
     if not all(np.isfinite(np.asarray(r)).all() for r in rewards):
         raise FloatingPointError("non-finite rewards")
     env_steps = sum(program.batch_size * program.steps for program in programs)
@@ -241,12 +292,13 @@ def machine_info() -> dict:
 
 
 # ----------------------------------------------------------------------------- subprocess workers
-def run_worker(script: Path, spec: dict, timeout: float, extra_xla_flags: str = "") -> dict:
+def run_worker(script: Path, spec: dict, timeout: float, extra_xla_flags: str = "", extra_env: dict | None = None) -> dict:
     """Runs `script --worker JSON` in a fresh process (own peak memory, own XLA flags, killable).
 
-    Returns the worker's result dict, or {"error": ...} on a timeout, crash or missing result.
+    `extra_env` adds to (or overrides) the process's environment. Returns the worker's result dict,
+    or {"error": ...} on a timeout, crash or missing result.
     """
-    env = dict(os.environ)
+    env = {**os.environ, **(extra_env or {})}
     env["XLA_FLAGS"] = f"{env.get('XLA_FLAGS', '')} {extra_xla_flags}".strip()
     cmd = [sys.executable, str(script), "--worker", json.dumps(spec)]
     start = time.perf_counter()

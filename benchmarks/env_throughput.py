@@ -12,7 +12,11 @@ subprocess (so peak memory is per measurement and a hang is killed after `--time
   per-family  a mixed batch as one program per family (each the vmap variant on its family's
            share), run one after another: the device work of the mixed program, whose families'
            steps also run one after another, with the families compiled side by side in threads
-           (a 10-family program's compile grows with its families: RESULTS.md §7).
+           (a 10-family program's compile grows with its families: RESULTS.md §7). With
+           `--workers N` the families are split over N processes that build, trace and compile side
+           by side (~10 s of serial host work per family otherwise: mixed:MT50 would not fit one
+           10-minute device call) and then time their programs one after another
+           (`common.TimingTurn`), so the timed device work is the same; the row sums their times.
 
 Reported: env-steps/s (median and best of `--repeats` timed runs after one warm-up run), physics
 steps/s (x5 substeps), trace+lower and XLA compile time (excluded from the rates), peak memory
@@ -28,18 +32,23 @@ Examples:
   python benchmarks/env_throughput.py --tasks mixed --batch-sizes 448,512,1024,4096 --variants vmap
   python benchmarks/env_throughput.py --tasks mixed:ML10 --batch-sizes 8192,32768,131072 --variants vmap --steps 100
   python benchmarks/env_throughput.py --tasks mixed:ML10 --batch-sizes 131072 --variants per-family
+  python benchmarks/env_throughput.py --tasks mixed:MT50 --batch-sizes 65536 --variants per-family --workers 5
 """
 
 from __future__ import annotations
 
 import argparse
+import concurrent.futures
 import json
 import math
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 import common
+import numpy as np
+from envs.scene import FRAME_SKIP
 
 MIXED = "mixed"
 # Named mixed batches: "mixed" (every family), "mixed:ML10" / "mixed:ML45" / "mixed:PAPER" (a
@@ -109,8 +118,59 @@ def worker(spec: dict) -> dict:
     else:
         batch, block = plan(len(families), spec["requested_batch"], n_devices, chunk)
         programs = [common.SteppingProgram(families, batch, spec["steps"], n_devices, block, impl)]
-    result = common.measure_programs(programs, spec["repeats"], spec.get("compile_only", False))
+    turn = common.TimingTurn(*spec["turn"]) if spec.get("turn") else None
+    try:
+        result = common.measure_programs(programs, spec["repeats"], spec.get("compile_only", False), turn)
+    except Exception:
+        if turn is not None:
+            turn.fail()
+        raise
     return {**result, "impl": impl, "batch": batch, "block": block, "load_before": load_before, "load_after": common.load_average(), "machine": common.machine_info()}
+
+
+def split_families(families: tuple[str, ...], workers: int) -> list[tuple[str, ...]]:
+    """`families` in at most `workers` contiguous groups whose sizes differ by at most one."""
+    n = min(workers, len(families))
+    bounds = [round(i * len(families) / n) for i in range(n + 1)]
+    return [families[a:b] for a, b in zip(bounds, bounds[1:])]
+
+
+def run_per_family_workers(spec: dict, workers: int, timeout: float) -> dict:
+    """One per-family measurement over `workers` processes (see the module docstring): each gets a
+    contiguous group of the families, the same envs per family as one process would run, and its
+    turn; returns one result whose timed runs are the sums of the groups' (repeat by repeat)."""
+    families = tuple(spec["families"])
+    per_family = math.ceil(spec["requested_batch"] / len(families))
+    groups = split_families(families, workers)
+    with tempfile.TemporaryDirectory(prefix="env_throughput_turns_") as folder, \
+            concurrent.futures.ThreadPoolExecutor(len(groups)) as pool:
+        def run(index: int) -> dict:
+            group_spec = {**spec, "families": groups[index], "requested_batch": per_family * len(groups[index]),
+                          "turn": [folder, index, len(groups)]}
+            # several processes share the GPU: none may preallocate most of its memory
+            return common.run_worker(Path(__file__), group_spec, timeout, extra_env={"XLA_PYTHON_CLIENT_PREALLOCATE": "false"})
+        results = list(pool.map(run, range(len(groups))))
+    errors = [f"group {i} ({', '.join(g)}): {r['error']}" for i, (g, r) in enumerate(zip(groups, results)) if "error" in r]
+    if errors:
+        return {"error": "; ".join(errors)[:600], "groups": results}
+    combined = {
+        "impl": results[0]["impl"], "batch": sum(r["batch"] for r in results), "block": results[0]["block"],
+        "workers": len(groups), "trace_lower_s": max(r["trace_lower_s"] for r in results),
+        "compile_s": max(r["compile_s"] for r in results),
+        # the processes hold their GPU memory at the same time
+        "peak_memory_bytes": sum(r["peak_memory_bytes"] for r in results),
+        "load_before": results[0]["load_before"], "load_after": results[-1]["load_after"], "machine": results[0]["machine"],
+        "groups": [{"families": list(g), **{k: r[k] for k in ("batch", "trace_lower_s", "compile_s", "peak_memory_bytes")},
+                    **({"run_s": r["run_s"]} if "run_s" in r else {})} for g, r in zip(groups, results)],
+    }
+    if spec.get("compile_only"):
+        return {**combined, "compile_only": True}
+    times = [sum(ts) for ts in zip(*(r["run_s"] for r in results))]
+    env_steps = combined["batch"] * spec["steps"]
+    return {
+        **combined, "run_s": times, "env_steps_per_s": env_steps / float(np.median(times)),
+        "env_steps_per_s_best": env_steps / min(times), "physics_steps_per_s": FRAME_SKIP * env_steps / float(np.median(times)),
+    }
 
 
 def fmt_row(row: dict) -> str:
@@ -141,6 +201,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--timeout", type=float, default=420.0, help="seconds per measurement before its process is killed")
     parser.add_argument("--compile-only", action="store_true", help="compile each measurement's program and stop (fills JAX's persistent compilation cache when JAX_COMPILATION_CACHE_DIR is set; see gpu_session.sh)")
     parser.add_argument("--impl", choices=common.envs.impls.CHOICES, default="auto", help="the envs' physics: jax (MJX), warp (MuJoCo Warp) or auto (warp on a GPU with warp-lang, else jax); each row records the one used")
+    parser.add_argument("--workers", type=int, default=1, help="per-family variant only: processes that build and compile the families side by side, then time one after another (default 1)")
     parser.add_argument("--out", type=Path, help="write all results as JSON here")
     parser.add_argument("--worker", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -162,6 +223,10 @@ def main(argv: list[str] | None = None) -> None:
     variants = [v.strip() for v in args.variants.split(",")]
     if set(variants) - set(VARIANTS):
         parser.error(f"unknown variant in {variants}; allowed: {', '.join(VARIANTS)}")
+    if args.workers < 1:
+        parser.error(f"--workers {args.workers}: must be >= 1")
+    if args.workers > 1 and variants != ["per-family"]:
+        parser.error(f"--workers {args.workers} applies to --variants per-family only (got {','.join(variants)})")
 
     rows, machine = [], None
     print(HEADER, flush=True)
@@ -177,7 +242,10 @@ def main(argv: list[str] | None = None) -> None:
                     "impl": args.impl,
                 }
                 start = time.perf_counter()
-                result = common.run_worker(Path(__file__), spec, args.timeout, flags)
+                if spec["per_family"] and args.workers > 1:
+                    result = run_per_family_workers(spec, args.workers, args.timeout)
+                else:
+                    result = common.run_worker(Path(__file__), spec, args.timeout, flags)
                 machine = result.pop("machine", machine)
                 row = {"task": task, "variant": variant, "batch": requested, "block": 0, **spec, **result, "wall_s": time.perf_counter() - start}
                 rows.append(row)
