@@ -39,16 +39,16 @@ from __future__ import annotations
 
 import argparse
 import concurrent.futures
+import itertools
 import json
 import math
+import statistics
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 import common
-import numpy as np
-from envs.scene import FRAME_SKIP
 
 MIXED = "mixed"
 # Named mixed batches: "mixed" (every family), "mixed:ML10" / "mixed:ML45" / "mixed:PAPER" (a
@@ -132,7 +132,7 @@ def split_families(families: tuple[str, ...], workers: int) -> list[tuple[str, .
     """`families` in at most `workers` contiguous groups whose sizes differ by at most one."""
     n = min(workers, len(families))
     bounds = [round(i * len(families) / n) for i in range(n + 1)]
-    return [families[a:b] for a, b in zip(bounds, bounds[1:])]
+    return [families[a:b] for a, b in itertools.pairwise(bounds)]
 
 
 def run_per_family_workers(spec: dict, workers: int, timeout: float) -> dict:
@@ -168,8 +168,8 @@ def run_per_family_workers(spec: dict, workers: int, timeout: float) -> dict:
     times = [sum(ts) for ts in zip(*(r["run_s"] for r in results))]
     env_steps = combined["batch"] * spec["steps"]
     return {
-        **combined, "run_s": times, "env_steps_per_s": env_steps / float(np.median(times)),
-        "env_steps_per_s_best": env_steps / min(times), "physics_steps_per_s": FRAME_SKIP * env_steps / float(np.median(times)),
+        **combined, "run_s": times, "env_steps_per_s": env_steps / statistics.median(times),
+        "env_steps_per_s_best": env_steps / min(times), "physics_steps_per_s": common.FRAME_SKIP * env_steps / statistics.median(times),
     }
 
 
