@@ -70,7 +70,8 @@ mkdir -p "$OUT"
 if [ -d .whl/gpu312 ] && ! python3 -c "import mujoco.mjx" 2>/dev/null; then
   python3 -m pip install -q --no-index --no-deps --no-compile --no-cache-dir --upgrade --target /tmp/site .whl/gpu312/*.whl || exit 1
 fi
-export PYTHONPATH=/tmp/site${PYTHONPATH:+:$PYTHONPATH}
+# the wheels, then the repository root (envs, mjx_maml: `python3 benchmarks/<script>.py` puts only benchmarks/ on the path)
+export PYTHONPATH=/tmp/site:$PWD${PYTHONPATH:+:$PYTHONPATH}
 install_warp || exit 1
 export PYTHONUNBUFFERED=1
 deadline=$((SECONDS + ${BUDGET_S:-560}))
