@@ -32,7 +32,7 @@ Examples:
   python benchmarks/env_throughput.py --tasks mixed --batch-sizes 448,512,1024,4096 --variants vmap
   python benchmarks/env_throughput.py --tasks mixed:ML10 --batch-sizes 8192,32768,131072 --variants vmap --steps 100
   python benchmarks/env_throughput.py --tasks mixed:ML10 --batch-sizes 131072 --variants per-family
-  python benchmarks/env_throughput.py --tasks mixed:MT50 --batch-sizes 65536 --variants per-family --workers 5
+  python benchmarks/env_throughput.py --tasks mixed:MT50 --batch-sizes 65536 --variants per-family --workers 8
 """
 
 from __future__ import annotations
