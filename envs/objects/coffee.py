@@ -37,7 +37,7 @@ _MUG_GEOMS = f"""
       <geom name="mugGeom" type="cylinder" pos="0 0 0.035" size="0.028 0.033" rgba="1 1 1 1" {_COL}/>
       <geom name="mugSide" type="capsule" pos="0 0 0.035" size="0.028 0.033" rgba="1 1 1 0" {_COL}/>
       <geom type="cylinder" pos="0.034 0 0.042" quat="0.707388 0.706825 0 0" size="0.02 0.005" rgba="1 1 1 1"
-            contype="0" conaffinity="0"/>
+            {scene.VISUAL}/>
 """
 # The free mug (coffee-push, coffee-pull): body `obj` at Meta-World's MJCF pose, from which it settles.
 FREE_MUG = f"""
@@ -58,13 +58,13 @@ FREE_MUG = f"""
 # so passing through it gains a policy nothing.
 _MACHINE_BLOCK = f"""
       <geom name="machine_block" type="box" pos="0 0 0.185" size="0.1 0.098 0.185" rgba="0.38 0.19 0.2 1" {_COL}/>
-      <geom type="cylinder" pos="0 -0.141 0.152" size="0.016 0.041" rgba="0.5 0.5 0.5 1" contype="0" conaffinity="0"/>
+      <geom type="cylinder" pos="0 -0.141 0.152" size="0.016 0.041" rgba="0.5 0.5 0.5 1" {scene.VISUAL}/>
 """
 _HOUSING = f"""
-      <geom type="box" pos="0 -0.133 0.352" size="0.1 0.05 0.018" rgba="0.2 0.2 0.2 1" contype="0" conaffinity="0"/>
+      <geom type="box" pos="0 -0.133 0.352" size="0.1 0.05 0.018" rgba="0.2 0.2 0.2 1" {scene.VISUAL}/>
       <geom name="button_housing" type="box" pos="0 -0.133 0.248" size="0.1 0.05 0.018" rgba="0.2 0.2 0.2 1" {_COL}/>
-      <geom type="box" pos="0.069 -0.133 0.3" size="0.031 0.05 0.035" rgba="0.2 0.2 0.2 1" contype="0" conaffinity="0"/>
-      <geom type="box" pos="-0.069 -0.133 0.3" size="0.031 0.05 0.035" rgba="0.2 0.2 0.2 1" contype="0" conaffinity="0"/>
+      <geom type="box" pos="0.069 -0.133 0.3" size="0.031 0.05 0.035" rgba="0.2 0.2 0.2 1" {scene.VISUAL}/>
+      <geom type="box" pos="-0.069 -0.133 0.3" size="0.031 0.05 0.035" rgba="0.2 0.2 0.2 1" {scene.VISUAL}/>
 """
 # The gripper against the machine's block (coffee-button).
 MACHINE_BLOCK_PAIRS = (("hand_box", "machine_block"),) + scene.finger_pairs("machine_block")
@@ -77,7 +77,7 @@ _BUTTON_BODY = f"""
         <inertial pos="0 -0.19 0.3" quat="0.707388 0.706825 0 0" mass="0.1" diaginertia="5.56e-05 5.56e-05 5.12e-05"/>
         <joint name="goal_slidey" type="slide" axis="0 1 0" range="0 {BUTTON_TRAVEL}" damping="1" armature="0.001"/>
         <geom type="cylinder" pos="0 -0.19 0.3" quat="0.707388 0.706825 0 0" size="0.032 0.03" rgba="0.65 0.65 0.65 1"
-              contype="0" conaffinity="0"/>
+              {scene.VISUAL}/>
         <geom name="coffee_button" type="box" pos="0 -0.19 0.3" size="0.032 0.03 0.032" rgba="0.65 0.65 0.65 0" {_COL}/>
         <site name="buttonStart" pos="{' '.join(str(v) for v in BUTTON_START)}" size="0.005"/>
       </body>

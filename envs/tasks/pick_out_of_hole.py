@@ -27,9 +27,9 @@ _TABLE_COL = 'friction="1 0.005 0.0001" solref="0.005 0.1" solimp="0.9 0.95 0.00
 RAISED_TABLE = f"""
     <body name="raised_table" pos="0 0.6 0">
       <geom name="raised_front" type="box" pos="0 -0.175 0.027" size="0.7 0.225 0.027" rgba="0.6 0.45 0.3 1" {_TABLE_COL}/>
-      <geom type="box" pos="0 0.375 0.027" size="0.15 0.025 0.027" rgba="0.6 0.45 0.3 1" contype="0" conaffinity="0"/>
-      <geom type="box" pos="-0.425 0.225 0.027" size="0.275 0.175 0.027" rgba="0.6 0.45 0.3 1" contype="0" conaffinity="0"/>
-      <geom type="box" pos="0.425 0.225 0.027" size="0.275 0.175 0.027" rgba="0.6 0.45 0.3 1" contype="0" conaffinity="0"/>
+      <geom type="box" pos="0 0.375 0.027" size="0.15 0.025 0.027" rgba="0.6 0.45 0.3 1" {scene.VISUAL}/>
+      <geom type="box" pos="-0.425 0.225 0.027" size="0.275 0.175 0.027" rgba="0.6 0.45 0.3 1" {scene.VISUAL}/>
+      <geom type="box" pos="0.425 0.225 0.027" size="0.275 0.175 0.027" rgba="0.6 0.45 0.3 1" {scene.VISUAL}/>
     </body>
 """
 
