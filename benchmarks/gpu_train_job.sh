@@ -18,7 +18,7 @@ resume=
 [ -f "$run/config.json" ] && resume=--resume
 set -o pipefail
 log=$(mktemp)
-python -m mjx_maml.train --out-dir "$run" --time-budget "$budget" $resume "$@" 2>&1 | tee "$log"
+python3 -m mjx_maml.train --out-dir "$run" --time-budget "$budget" $resume "$@" 2>&1 | tee "$log"
 status=$?
 cat "$log" >>"$run/job.log"
 done_line=$(grep -c '^done:' "$log")
@@ -26,5 +26,5 @@ rm -f "$log"
 [ "$status" = 0 ] || exit "$status"
 if [ "$done_line" -gt 0 ]; then
   # shellcheck disable=SC2086  # the options are one quoted word of several
-  python -m mjx_maml.evaluate --run-dir "$run" $evaluate_options 2>&1 | tee -a "$run/job.log"
+  python3 -m mjx_maml.evaluate --run-dir "$run" $evaluate_options 2>&1 | tee -a "$run/job.log"
 fi

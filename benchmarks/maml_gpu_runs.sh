@@ -12,15 +12,17 @@
 set -u
 train_budget=${TRAIN_BUDGET_S:-380}
 job="bash benchmarks/gpu_train_job.sh"
-test50() { echo "--variants 50 --adapt-steps 5 --report-steps 0 1 5 --no-baseline --seed $1"; }
-reach="--task-set ML1:reach-v3 --preset large --iterations 45 --checkpoint-every 5"
-push="--task-set ML1:push-v3 --meta-batch-size 20 --episodes-per-task 10 --iterations 80 --checkpoint-every 5"
+test50() { echo "--variants 50 --adapt-steps 5 --report-steps 0 1 5 --no-baseline --impl jax --seed $1"; }
+reach="--task-set ML1:reach-v3 --preset large --iterations 45 --checkpoint-every 5 --impl jax"
+push="--task-set ML1:push-v3 --meta-batch-size 20 --episodes-per-task 10 --iterations 80 --checkpoint-every 5 --impl jax"
 runs=(
   "$job runs/gpu/reach-mb40-e20 $train_budget '$(test50 0)' $reach --meta-batch-size 40"
   "$job runs/gpu/reach-mb20-e40 $train_budget '$(test50 0)' $reach --episodes-per-task 40"
   "$job runs/gpu/reach-mb20-e20-msgd $train_budget '$(test50 0)' $reach --learn-inner-lr"
   "$job runs/gpu/reach-mb40-e40 $train_budget '$(test50 0)' $reach --meta-batch-size 40 --episodes-per-task 40"
   "$job runs/gpu/reach-mb20-e20-kl03 $train_budget '$(test50 0)' $reach --inner-step kl --inner-kl-target 0.3"
+  "$job runs/gpu/reach-mb20-e20-h256 $train_budget '$(test50 0)' $reach --hidden-sizes 256 256"
+  "$job runs/gpu/reach-mb20-e20-kl05-std037-s1 $train_budget '$(test50 1)' $reach --inner-step kl --inner-kl-target 0.5 --init-log-std -1.0 --seed 1"
   "$job runs/gpu/push-mb20-e10-s2 $train_budget '$(test50 2)' $push --seed 2"
 )
 if [ -n "${ONLY:-}" ]; then  # ONLY="reach-mb20-e40 ...": just these runs (their directory names)
