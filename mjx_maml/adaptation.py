@@ -140,6 +140,7 @@ def update_curve(
     n_updates: int,
     horizon: int,
     eval_steps: tuple[int, ...] | None = None,
+    eval_horizon: int = 0,
 ) -> Curve:
     """U = n_updates fresh-data updates of every task's params, evaluated after `eval_steps` of them.
 
@@ -156,9 +157,11 @@ def update_curve(
       horizon: env steps per episode.
       eval_steps: update counts in [0, U] after which to play the deterministic episode (default:
         every one, 0..U).
+      eval_horizon: env steps of the deterministic episode (0: `horizon`); at most eval_env's
+        episode_length.
 
     Returns:
-      The Curve. Jittable with `n_updates`, `horizon` and `eval_steps` static.
+      The Curve. Jittable with `n_updates`, `horizon`, `eval_steps` and `eval_horizon` static.
 
     Raises:
       ValueError: if an eval step is outside [0, U].
@@ -172,7 +175,8 @@ def update_curve(
     eval_keys = jax.random.split(jax.random.PRNGKey(0), n_tasks)  # unused by mean actions; reset key only
 
     def evaluate(p):
-        return deterministic_summary(rollout(eval_env, apply_fn, p, tasks, eval_keys, horizon, deterministic=True))
+        return deterministic_summary(rollout(eval_env, apply_fn, p, tasks, eval_keys, eval_horizon or horizon,
+                                             deterministic=True))
 
     def skip_eval(p):
         return jax.tree.map(lambda x: jnp.zeros(x.shape, x.dtype), jax.eval_shape(evaluate, p))

@@ -78,6 +78,10 @@ class EvalConfig:
       report_steps: steps k in [0, K] reported in eval.json, the tables and Fig. 3 (empty: 0..K).
       episodes: stochastic episodes per variant and update (0: the run's episodes_per_task).
       horizon: env steps per episode (0: the run's horizon; metaworld.horizon under "metaworld").
+      test_horizon: env steps of the deterministic episode that scores each step k (0: the horizon).
+        The updates' episodes keep `horizon`: e.g. a policy meta-trained on 150-step episodes adapts
+        on 150-step episodes and is scored over Meta-World's 500 (max_path_length; success is any
+        step's, as Meta-World counts it).
       seed: seeds the variant draw, the rollouts' noise and the baseline's init.
       checkpoint: the checkpoint (its iteration) to evaluate; 0: the newest.
       baseline: also run PPO from scratch on the same variants.
@@ -107,6 +111,7 @@ class EvalConfig:
     report_steps: tuple[int, ...] = ()
     episodes: int = 0
     horizon: int = 0
+    test_horizon: int = 0
     seed: int = 0
     checkpoint: int = 0
     baseline: bool = True
@@ -121,9 +126,11 @@ class EvalConfig:
         if self.protocol not in PROTOCOL_SUMMARIES:
             raise ValueError(f"unknown protocol {self.protocol!r}; allowed: {', '.join(PROTOCOL_SUMMARIES)}")
         VariantsSettings(self.variants, self.adapt_steps, self.split)  # validates N and K
-        for name in ("episodes", "horizon", "checkpoint"):
+        zero_means = {"episodes": "the run's value", "horizon": "the run's value", "test_horizon": "the horizon",
+                      "checkpoint": "the newest"}
+        for name, meaning in zero_means.items():
             if getattr(self, name) < 0:
-                raise ValueError(f"{name} must be >= 0 (0: the run's value / newest); got {getattr(self, name)!r}")
+                raise ValueError(f"{name} must be >= 0 (0: {meaning}); got {getattr(self, name)!r}")
         bad = [k for k in self.report_steps if not 0 <= k <= self.updates]
         if bad:
             raise ValueError(f"report_steps {bad} outside [0, {self.updates}] (the adaptation steps K of the protocol)")
@@ -165,7 +172,8 @@ class EvalConfig:
 
 def make_plan(config: EvalConfig, run: Run) -> Plan:
     """The protocol's test tasks and rollout sizes for `run`."""
-    return config.protocol_object.plan(run.task_set, config.seed, config.episodes, config.horizon, run.config)
+    plan = config.protocol_object.plan(run.task_set, config.seed, config.episodes, config.horizon, run.config)
+    return dataclasses.replace(plan, test_horizon=config.test_horizon)
 
 
 def ppo_variants(config: EvalConfig, plan: Plan) -> int:
@@ -208,10 +216,11 @@ def maml_curve(run: Run, env, eval_env, plan: Plan, rng: jax.Array, eval_steps: 
 
     def run_all(theta, tasks, rng):
         return update_curve(env, eval_env, adapter.policy.apply, adapter.update, adapter.advantage_fn, theta,
-                            jax.vmap(adapter.init_opt_state)(theta), tasks, rng, plan.updates, plan.horizon, eval_steps)
+                            jax.vmap(adapter.init_opt_state)(theta), tasks, rng, plan.updates, plan.horizon, eval_steps,
+                            plan.eval_horizon)
 
     log(f"{run.algorithm} curve: compiling one call over {n} tasks, {plan.updates} updates of {plan.episodes} "
-        f"episodes x {plan.horizon} steps")
+        f"episodes x {plan.horizon} steps, each scored by a {plan.eval_horizon}-step episode")
     return run_jitted(f"{run.algorithm} curve", run_all, (theta, plan.tasks, rng), log)
 
 
@@ -233,7 +242,8 @@ def ppo_curve(run: Run, ppo: PPOConfig, env, eval_env, plan: Plan, rng: jax.Arra
         init_rng, rollout_rng = jax.random.split(rng)
         params = baseline.init_params(adapter.policy, init_rng, n)
         return update_curve(env, eval_env, adapter.policy.apply, update, adapter.advantage_fn, params,
-                            jax.vmap(optimizer.init)(params), tasks, rollout_rng, ppo.n_updates, plan.horizon, eval_steps)
+                            jax.vmap(optimizer.init)(params), tasks, rollout_rng, ppo.n_updates, plan.horizon, eval_steps,
+                            plan.eval_horizon)
 
     log(f"PPO baseline: compiling one call over {n} tasks, {ppo.n_updates} updates ({ppo.optimizer}, lr {ppo.lr}) "
         f"of {plan.episodes} episodes x {plan.horizon} steps")
@@ -251,7 +261,8 @@ def method_results(curve: Curve, steps: list[int], families: tuple[str, ...], co
 
 
 # eval.json entries that must agree for an earlier evaluation's PPO results to be reused.
-BASELINE_KEYS = ("families", "variants_per_family", "ppo_variants_per_family", "episodes_per_update", "horizon", "protocol")
+BASELINE_KEYS = ("families", "variants_per_family", "ppo_variants_per_family", "episodes_per_update", "horizon",
+                 "test_horizon", "protocol")
 
 
 def reused_baseline(path: Path, result: dict) -> dict:
@@ -269,6 +280,7 @@ def reused_baseline(path: Path, result: dict) -> dict:
     run = {"algorithm": "maml", **run}  # eval.json files from before the algorithm registry
     # eval.json files from before PPOConfig's epochs and clip ran PPO with the run's
     earlier_ppo = {"epochs": run.get(algorithm, {}).get("ppo_epochs"), "clip": run.get(algorithm, {}).get("clip"), **config["ppo"]}
+    earlier.setdefault("test_horizon", earlier.get("horizon"))  # eval.json files from before test_horizon
     diffs = [k for k in BASELINE_KEYS if earlier.get(k) != result[k]]
     diffs += [f"run.{k}" for k in ("task_set", "seed", "algorithm", algorithm) if run.get(k) != result["run"][k]]
     diffs += ["config.seed"] * (config.get("seed") != result["config"]["seed"])
@@ -324,8 +336,9 @@ def evaluate(config: EvalConfig, log: Log = _quiet) -> dict:
     families = plan.families
     env = task_set.make_env(families, plan.per_family * plan.episodes)
     eval_env = task_set.make_env(families, plan.per_family)
-    if plan.horizon > env.episode_length:
-        raise ValueError(f"horizon {plan.horizon} exceeds the env's episode_length {env.episode_length}")
+    for name, steps in (("horizon", plan.horizon), ("test_horizon", plan.eval_horizon)):
+        if steps > env.episode_length:
+            raise ValueError(f"{name} {steps} exceeds the env's episode_length {env.episode_length}")
     log(f"{run.algorithm} run {run.dir}, task set {run.task_set_name}, iteration {run.iteration}; protocol "
         f"{config.protocol}: {len(families)} {config.split if config.protocol == 'variants' else 'test'} families x {plan.per_family} variants, {plan.updates} updates")
     maml_rng, ppo_rng = jax.random.split(jax.random.PRNGKey(config.seed + 1))
@@ -341,6 +354,7 @@ def evaluate(config: EvalConfig, log: Log = _quiet) -> dict:
         "ppo_variants_per_family": ppo_variants(config, plan) if config.baseline else None,
         "episodes_per_update": plan.episodes,
         "horizon": plan.horizon,
+        "test_horizon": plan.eval_horizon,
         "intervals": config.protocol_settings.intervals,
     }
     reused = reused_baseline(config.baseline_from, result) if config.baseline and config.baseline_from else None

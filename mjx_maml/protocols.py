@@ -39,7 +39,8 @@ Summary = dict[str, dict[str, stats.Estimate]]
 
 @dataclasses.dataclass(frozen=True)
 class Plan:
-    """What a protocol runs: N variants per family of `families` (tasks family-major), K updates of E x H steps."""
+    """What a protocol runs: N variants per family of `families` (tasks family-major), K updates of E x H steps,
+    each count of updates scored by one deterministic episode of `test_horizon` steps (0: H)."""
 
     families: tuple[str, ...]
     tasks: Any
@@ -47,6 +48,12 @@ class Plan:
     updates: int
     episodes: int
     horizon: int
+    test_horizon: int = 0
+
+    @property
+    def eval_horizon(self) -> int:
+        """Env steps of the deterministic test episode: `test_horizon`, or the horizon (0)."""
+        return self.test_horizon or self.horizon
 
     def first_variants(self, n_families: int, n: int) -> Plan:
         """The plan restricted to the first `n` variants of every family (tasks stay family-major).

@@ -252,6 +252,25 @@ def test_evaluating_only_some_steps_gives_those_rows_of_the_full_curve():
         curve((4,))
 
 
+def test_the_test_episode_has_its_own_horizon_and_the_updates_keep_theirs():
+    env, eval_env, tasks, policy, params, horizon = tiny_setup()
+
+    def nudge(p, o, traj, adv):
+        return jax.tree.map(lambda x: x + 0.1 * traj.reward.mean(), p), o
+
+    def curve(eval_horizon):
+        return adaptation.update_curve(env, eval_env, policy.apply, nudge, lambda obs, r: r, params, (), tasks,
+                                       jax.random.PRNGKey(0), 2, horizon, None, eval_horizon)
+
+    same, longer = curve(0), curve(2 * horizon)
+    np.testing.assert_array_equal(longer.data_return, same.data_return)  # the updates' episodes are unchanged
+    keys = jax.random.split(jax.random.PRNGKey(0), 4)
+    for steps, c in ((horizon, same), (2 * horizon, longer)):
+        episode = rollout(eval_env, policy.apply, params, tasks, keys, steps, deterministic=True)
+        np.testing.assert_allclose(c.eval_return[0], episode.reward.sum(-1).reshape(-1), rtol=1e-5)
+    assert not np.allclose(longer.eval_return, same.eval_return)
+
+
 def test_maml_adaptation_uses_the_rollouts_and_step_zero_ignores_the_key(run_dir):
     run = runs.load_run(run_dir)
     config = evaluate.EvalConfig(run_dir=run_dir, variants=2, adapt_steps=2, episodes=2, horizon=8)
@@ -278,6 +297,7 @@ def run_main(argv, capsys) -> str:
         (["--variants", "0"], "variants (N) must be a positive integer; got 0"),
         (["--report-steps", "7"], r"report_steps [7] outside [0, 5]"),
         (["--protocol", "metaworld", "--metaworld.num-evals", "0"], "metaworld.num_evals must be a positive integer; got 0"),
+        (["--test-horizon", "-1"], "test_horizon must be >= 0 (0: the horizon); got -1"),
         (["--ppo.lr", "0"], "ppo.lr must be > 0; got 0.0"),
         (["--ppo.variants", "-1"], "ppo.variants must be >= 0 (0: all); got -1"),
         (["--ppo.epochs", "0"], "ppo.epochs must be an integer >= 1; got 0"),
