@@ -100,9 +100,14 @@ def test_baseline_reused_from_an_earlier_evaluation(run_dir, evaluated, tmp_path
     err = run_main(["--run-dir", str(run_dir), "--out-dir", str(tmp_path / "ckpt"), *EVAL_ARGS, "--checkpoint", "1",
                     "--baseline-from", str(earlier_dir / "eval.json")], capsys)
     assert "run.iteration" in err
-    # an eval.json from before PPOConfig.epochs / clip: its PPO ran with the run's 1 epoch, not PPO's 3
+    # PPO's test episodes were scored over the horizon: a longer test episode differs
+    err = run_main(["--run-dir", str(run_dir), "--out-dir", str(tmp_path / "longer"), *EVAL_ARGS, "--test-horizon", "20",
+                    "--baseline-from", str(earlier_dir / "eval.json")], capsys)
+    assert "made with other settings (test_horizon differ)" in err
+    # an eval.json from before PPOConfig.epochs / clip (its PPO ran with the run's 1 epoch, not PPO's 3)
+    # and before test_horizon (its test episodes had the horizon's length)
     old = json.loads((earlier_dir / "eval.json").read_text())
-    del old["config"]["ppo"]["epochs"], old["config"]["ppo"]["clip"]
+    del old["config"]["ppo"]["epochs"], old["config"]["ppo"]["clip"], old["test_horizon"]
     (tmp_path / "old.json").write_text(json.dumps(old))
     err = run_main(["--run-dir", str(run_dir), "--out-dir", str(tmp_path / "old"), *EVAL_ARGS, "--baseline-from",
                     str(tmp_path / "old.json")], capsys)
@@ -309,6 +314,12 @@ def run_main(argv, capsys) -> str:
 )
 def test_bad_config_values_are_named(args, message, tmp_path, capsys):
     assert message in run_main(["--run-dir", str(tmp_path), *args], capsys)
+
+
+def test_a_test_episode_longer_than_the_env_is_refused(run_dir, tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(evaluate, "maml_curve", lambda *args, **kwargs: pytest.fail("computed before refusing"))
+    err = run_main(["--run-dir", str(run_dir), "--out-dir", str(tmp_path / "e"), *EVAL_ARGS, "--test-horizon", "501"], capsys)
+    assert "test_horizon 501 exceeds the env's episode_length 500" in err
 
 
 def test_missing_run_dir(tmp_path, capsys):
