@@ -1,0 +1,160 @@
+"""What a physics step of a union scene costs against its families' own scenes (GitHub issue 17 item 2).
+
+A union scene is one Sawyer scene holding the task bodies of several families (their names prefixed
+per family) and every family's contact pairs: the model a design that steps a mixed-family batch in
+one physics call would step, each env's family deciding which objects are in play. This script builds
+it for the given families and times `mjx.step` on it and on each family's own model: FRAME_SKIP
+substeps per env step in one jitted `lax.scan`, `vmap` over B worlds, the mocap target and the gripper
+driven by a fixed random walk. Under the jax impl every candidate pair and constraint row costs every
+step whether or not its objects are in play, so the union's cost per env is what a union step costs
+on the CPU; the sizes that set it (dofs, pairs, constraint rows) are printed beside it.
+
+    python benchmarks/union_scene_cost.py --families ML10 --batch 32 --steps 10 --repeats 3
+    python benchmarks/union_scene_cost.py --families reach-v3,push-v3 --batch 32 --out /tmp/union.json
+
+The union takes the first family's table and the elliptic cone if any family uses it (Meta-World's
+cylinder families do); a family's own pairs keep their condim. Only the cost is measured here:
+nothing steps a union env's reward or reset.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import time
+
+import common  # noqa: F401  (XLA's CPU flags before JAX starts)
+import envs
+import envs.task_sets
+import jax
+import jax.numpy as jnp
+import numpy as np
+from envs import scene
+from mujoco import mjx
+
+TASK_SET_FAMILIES = {"ML10": envs.task_sets.ML10_TRAIN, "MT10": envs.task_sets.MT10}
+NAME = re.compile(r'\bname="([^"]+)"')
+# MJCF attributes whose value names an element (renamed with it); others (`type="box"`, ...) are kept.
+REFERENCES = ("name", "body", "body1", "body2", "geom", "geom1", "geom2", "joint", "joint1", "joint2", "site", "mesh",
+              "material", "texture", "hfield", "tendon", "target", "childclass", "class")
+
+
+def prefixed(spec: scene.SceneSpec, prefix: str) -> scene.SceneSpec:
+    """`spec` with every name its bodies and assets define (and every reference to one) prefixed."""
+    defined = set(NAME.findall(spec.bodies)) | set(NAME.findall(spec.assets))
+
+    def rename(text: str) -> str:
+        return re.sub(r'\b(\w+)="([^"]+)"', lambda m: f'{m.group(1)}="{prefix}{m.group(2)}"'
+                      if m.group(1) in REFERENCES and m.group(2) in defined else m.group(0), text)
+
+    pairs = tuple((*(prefix + g if g in defined else g for g in pair[:2]), pair[2] if len(pair) > 2 else spec.condim)
+                  for pair in spec.pairs)
+    return scene.SceneSpec(name=spec.name, bodies=rename(spec.bodies), pairs=pairs, table=spec.table,
+                           assets=rename(spec.assets), cone=spec.cone, condim=spec.condim)
+
+
+def union_spec(specs: list[scene.SceneSpec]) -> scene.SceneSpec:
+    """One scene with every spec's bodies, assets and pairs (each spec's names prefixed f<i>_)."""
+    parts = [prefixed(s, f"f{i}_") for i, s in enumerate(specs)]
+    cone = "elliptic" if any(s.cone == "elliptic" for s in specs) else "pyramidal"
+    return scene.SceneSpec(name="union", bodies="".join(p.bodies for p in parts), pairs=sum((p.pairs for p in parts), ()),
+                           table=specs[0].table, assets="".join(p.assets for p in parts), cone=cone)
+
+
+def sizes(mj_model, mx) -> dict:
+    """The model sizes that set the jax impl's step cost."""
+    data = mjx.make_data(mx)
+    return {"nq": int(mj_model.nq), "nv": int(mj_model.nv), "nbody": int(mj_model.nbody), "ngeom": int(mj_model.ngeom),
+            "npair": int(mj_model.npair), "ncon": int(data._impl.contact.dist.shape[0]) if hasattr(data, "_impl") else None,
+            "nefc": int(data._impl.efc_J.shape[0]) if hasattr(data, "_impl") else None}
+
+
+def time_steps(mj_model, batch: int, steps: int, repeats: int) -> dict:
+    """Best and mean seconds per env step (FRAME_SKIP substeps) of `batch` worlds, and the compile time."""
+    mx = mjx.put_model(mj_model)
+    d0 = mjx.make_data(mx)
+    hand = mj_model.body("hand").id
+    d0 = d0.replace(mocap_pos=jnp.broadcast_to(jnp.asarray(mujoco_forward_xpos(mj_model)[hand]), d0.mocap_pos.shape))
+    rng = np.random.default_rng(0)
+    walk = np.cumsum(rng.uniform(-0.01, 0.01, (steps, batch, 3)), axis=0).astype(np.float32)
+    grip = rng.uniform(-1.0, 1.0, (steps, batch, 2)).astype(np.float32)
+
+    def env_step(d, inputs):
+        offset, ctrl = inputs
+        d = d.replace(mocap_pos=d.mocap_pos.at[0].set(d0.mocap_pos[0] + offset), ctrl=ctrl)
+        d = jax.lax.fori_loop(0, scene.FRAME_SKIP, lambda _, x: mjx.step(mx, x), d)
+        return d, d.qpos[0]
+
+    @jax.jit
+    def run(walk, grip):
+        data = jax.tree.map(lambda x: jnp.broadcast_to(x, (batch,) + x.shape), d0)
+        return jax.lax.scan(jax.vmap(env_step, in_axes=(0, (0, 0))), data, (walk, grip))[1]
+
+    walk, grip = jnp.asarray(walk), jnp.asarray(grip)
+    t0 = time.perf_counter()
+    compiled = run.lower(walk, grip).compile()
+    compile_s = time.perf_counter() - t0
+    runs = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = jax.block_until_ready(compiled(walk, grip))
+        runs.append(time.perf_counter() - t0)
+    if not np.isfinite(np.asarray(out)).all():
+        raise FloatingPointError(f"{mj_model} diverged (non-finite qpos)")
+    per_env_step = np.asarray(runs) / (steps * batch)
+    return {"compile_s": compile_s, "run_s": runs, "ms_per_env_step_best": 1e3 * float(per_env_step.min()),
+            "ms_per_env_step_mean": 1e3 * float(per_env_step.mean()), **sizes(mj_model, mx)}
+
+
+def mujoco_forward_xpos(mj_model) -> np.ndarray:
+    """Body positions at qpos0 (MuJoCo's forward kinematics), for the mocap's starting point."""
+    import mujoco
+
+    data = mujoco.MjData(mj_model)
+    mujoco.mj_forward(mj_model, data)
+    return data.xpos.copy()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--families", default="ML10", help=f"a task set's families ({', '.join(TASK_SET_FAMILIES)}) "
+                        "or a comma-separated list of registered families")
+    parser.add_argument("--batch", type=int, default=32, help="worlds stepped side by side (vmap)")
+    parser.add_argument("--steps", type=int, default=10, help="env steps (of FRAME_SKIP substeps) per timed run")
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--out", help="JSON file for the results")
+    args = parser.parse_args()
+    families = TASK_SET_FAMILIES.get(args.families) or tuple(f.strip() for f in args.families.split(","))
+    unknown = [f for f in families if f not in envs.TASK_NAMES]
+    if unknown:
+        parser.error(f"unknown families {unknown}; allowed: {', '.join(TASK_SET_FAMILIES)} or registered families")
+    for name, value in (("batch", args.batch), ("steps", args.steps), ("repeats", args.repeats)):
+        if value < 1:
+            parser.error(f"--{name} must be >= 1; got {value}")
+    specs = [envs.make(f).scene_spec() for f in families]
+    tables = {s.table for s in specs}
+    if len(tables) > 1:
+        print(f"note: the families' tables differ ({sorted(tables)}); the union takes {specs[0].table!r}")
+    models = {"union": scene.build_model(union_spec(specs))}  # first: a union that does not compile fails at once
+    models.update((f, scene.build_model(s)) for f, s in zip(families, specs))
+    rows = {}
+    for name, mj_model in [*((f, models[f]) for f in families), ("union", models["union"])]:
+        rows[name] = time_steps(mj_model, args.batch, args.steps, args.repeats)
+        r = rows[name]
+        print(f"{name:26s} nv {r['nv']:3d} ngeom {r['ngeom']:3d} pairs {r['npair']:3d} ncon {r['ncon']} nefc {r['nefc']}: "
+              f"{r['ms_per_env_step_best']:.3f} ms per env step (best of {args.repeats}; compile {r['compile_s']:.1f} s)",
+              flush=True)
+    mean_family = float(np.mean([rows[f]["ms_per_env_step_best"] for f in families]))
+    ratio = rows["union"]["ms_per_env_step_best"] / mean_family
+    print(f"union / mean family: {ratio:.2f}x per env step ({rows['union']['ms_per_env_step_best']:.3f} vs {mean_family:.3f} ms)")
+    if args.out:
+        result = {"command": "benchmarks/union_scene_cost.py " + " ".join(f"--{k.replace('_', '-')} {v}" for k, v in vars(args).items() if v is not None),
+                  "machine": common.machine_info(), "families": list(families), "batch": args.batch, "steps": args.steps,
+                  "rows": rows, "union_over_mean_family": ratio}
+        with open(args.out, "w") as f:
+            json.dump(result, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()
