@@ -62,20 +62,28 @@ def union_spec(specs: list[scene.SceneSpec]) -> scene.SceneSpec:
                            table=specs[0].table, assets="".join(p.assets for p in parts), cone=cone)
 
 
-def sizes(mj_model, mx) -> dict:
-    """The model sizes that set the jax impl's step cost."""
-    data = mjx.make_data(mx)
+def sizes(mj_model, data) -> dict:
+    """The model sizes that set the jax impl's step cost (`data`: its `mjx.Data`): dofs, geoms, pairs,
+    contact slots and constraint rows."""
     return {"nq": int(mj_model.nq), "nv": int(mj_model.nv), "nbody": int(mj_model.nbody), "ngeom": int(mj_model.ngeom),
-            "npair": int(mj_model.npair), "ncon": int(data._impl.contact.dist.shape[0]) if hasattr(data, "_impl") else None,
-            "nefc": int(data._impl.efc_J.shape[0]) if hasattr(data, "_impl") else None}
+            "npair": int(mj_model.npair), "ncon": int(data._impl.contact.dist.shape[0]), "nefc": int(data._impl.efc_J.shape[0])}
+
+
+def hand_position(mj_model) -> np.ndarray:
+    """(3,) the hand's position at qpos0 (MuJoCo's forward kinematics): where the mocap starts."""
+    import mujoco
+
+    data = mujoco.MjData(mj_model)
+    mujoco.mj_forward(mj_model, data)
+    return data.xpos[mj_model.body("hand").id].copy()
 
 
 def time_steps(mj_model, batch: int, steps: int, repeats: int) -> dict:
-    """Best and mean seconds per env step (FRAME_SKIP substeps) of `batch` worlds, and the compile time."""
+    """Best and mean milliseconds per env step (FRAME_SKIP substeps) of `batch` worlds, the compile time
+    in seconds and the model's sizes."""
     mx = mjx.put_model(mj_model)
     d0 = mjx.make_data(mx)
-    hand = mj_model.body("hand").id
-    d0 = d0.replace(mocap_pos=jnp.broadcast_to(jnp.asarray(mujoco_forward_xpos(mj_model)[hand]), d0.mocap_pos.shape))
+    d0 = d0.replace(mocap_pos=jnp.broadcast_to(jnp.asarray(hand_position(mj_model)), d0.mocap_pos.shape))
     rng = np.random.default_rng(0)
     walk = np.cumsum(rng.uniform(-0.01, 0.01, (steps, batch, 3)), axis=0).astype(np.float32)
     grip = rng.uniform(-1.0, 1.0, (steps, batch, 2)).astype(np.float32)
@@ -104,16 +112,7 @@ def time_steps(mj_model, batch: int, steps: int, repeats: int) -> dict:
         raise FloatingPointError(f"{mj_model} diverged (non-finite qpos)")
     per_env_step = np.asarray(runs) / (steps * batch)
     return {"compile_s": compile_s, "run_s": runs, "ms_per_env_step_best": 1e3 * float(per_env_step.min()),
-            "ms_per_env_step_mean": 1e3 * float(per_env_step.mean()), **sizes(mj_model, mx)}
-
-
-def mujoco_forward_xpos(mj_model) -> np.ndarray:
-    """Body positions at qpos0 (MuJoCo's forward kinematics), for the mocap's starting point."""
-    import mujoco
-
-    data = mujoco.MjData(mj_model)
-    mujoco.mj_forward(mj_model, data)
-    return data.xpos.copy()
+            "ms_per_env_step_mean": 1e3 * float(per_env_step.mean()), **sizes(mj_model, d0)}
 
 
 def main() -> None:
