@@ -1,19 +1,40 @@
 #!/usr/bin/env bash
-# impl="warp" against impl="jax" on one GPU (GitHub issue 17 item 4; benchmarks/RESULTS.md §4), one
-# device call, once warp-lang is staged (gpu_session.sh's header: the call carrying the last part):
-#   OUT=$OUT bash benchmarks/warp_vs_jax_gpu.sh
-# push-v3 env-step latency and throughput at 20 / 200 / 2 000 / 32 768 envs under both impls, warp
-# also without its per-step overflow check ($MJX_MAML_WARP_OVERFLOW_CHECK=off: what the check's host
-# callback costs), then the ML10-size meta-iteration of one family (reach-v3, 20 tasks x 10 episodes x
-# 500 steps, twice) under both. Compiled first, timed one after another (gpu_session.sh WARM=1).
+# impl="warp" against impl="jax" on one GPU (GitHub issue 17 item 4; benchmarks/RESULTS.md §4 and §7),
+# one device call, once warp-lang is staged (gpu_session.sh's header: the call carrying the last part,
+# or any later call on the same warm machine):
+#   OUT=$OUT bash benchmarks/warp_vs_jax_gpu.sh [single | mixed]
+# single (the default): push-v3 env-step latency and throughput at 20 / 200 / 2 000 / 32 768 envs
+#   under both impls, warp also without its per-step overflow check ($MJX_MAML_WARP_OVERFLOW_CHECK=off:
+#   what the check's host callback costs), then the ML10-size meta-iteration of one family (reach-v3,
+#   20 tasks x 10 episodes x 500 steps, twice) under both.
+# mixed: the mixed-family cases under warp. The single mixed:ML10 program (`--variants vmap`: ten
+#   families' warp steps in one XLA program) failed at its first run on 2026-12-23 with "Warp error:
+#   unknown stream"; this separates the cases: one warp call per program (`--variants per-family`),
+#   the single program at 2 000 envs with and without XLA's command buffers, and the ML10-size
+#   meta-iteration over ML10's ten families.
+# Compiled first, timed one after another (gpu_session.sh WARM=1).
 set -u
 out=${OUT:?OUT must name the results folder}
-sizes=${SIZES:-20,200,2000,32768}
-throughput="python3 benchmarks/env_throughput.py --tasks push-v3 --batch-sizes $sizes --variants vmap --steps 50 --repeats 2"
-iteration="python3 benchmarks/meta_iteration.py --size ml10 --families 1 --repeats 1 --skip-pieces"
-WARM=1 BUDGET_S=${BUDGET_S:-560} bash benchmarks/gpu_session.sh \
-  "$throughput --impl warp --out $out/push_warp.json" \
-  "$throughput --impl jax --out $out/push_jax.json" \
-  "MJX_MAML_WARP_OVERFLOW_CHECK=off $throughput --impl warp --out $out/push_warp_nocheck.json" \
-  "$iteration --impl warp --out $out/ml10size_reach_warp.json" \
-  "$iteration --impl jax --out $out/ml10size_reach_jax.json"
+case "${1:-single}" in
+  single)
+    throughput="python3 benchmarks/env_throughput.py --tasks push-v3 --batch-sizes ${SIZES:-20,200,2000,32768} --variants vmap --steps 50 --repeats 2"
+    iteration="python3 benchmarks/meta_iteration.py --size ml10 --families 1 --repeats 1 --skip-pieces"
+    commands=(
+      "$throughput --impl warp --out $out/push_warp.json"
+      "$throughput --impl jax --out $out/push_jax.json"
+      "MJX_MAML_WARP_OVERFLOW_CHECK=off $throughput --impl warp --out $out/push_warp_nocheck.json"
+      "$iteration --impl warp --out $out/ml10size_reach_warp.json"
+      "$iteration --impl jax --out $out/ml10size_reach_jax.json"
+    ) ;;
+  mixed)
+    mixed="python3 benchmarks/env_throughput.py --tasks mixed:ML10 --steps 50 --repeats 2 --impl warp"
+    iteration="python3 benchmarks/meta_iteration.py --size ml10 --families ML10 --repeats 1 --skip-pieces --impl warp"
+    commands=(
+      "$mixed --variants per-family --batch-sizes 32768,131072 --out $out/mixed_ml10_warp_per_family.json"
+      "$mixed --variants vmap --batch-sizes 2000 --out $out/mixed_ml10_warp_vmap_2000.json"
+      "XLA_FLAGS=--xla_gpu_enable_command_buffer= $mixed --variants vmap --batch-sizes 2000 --out $out/mixed_ml10_warp_vmap_2000_nocmdbuf.json"
+      "$iteration --out $out/ml10size_ml10_warp.json"
+    ) ;;
+  *) echo "unknown case '$1'; allowed: single, mixed" >&2; exit 2 ;;
+esac
+WARM=1 BUDGET_S=${BUDGET_S:-560} bash benchmarks/gpu_session.sh "${commands[@]}"

@@ -171,9 +171,9 @@ class EvalConfig:
 
 
 def make_plan(config: EvalConfig, run: Run) -> Plan:
-    """The protocol's test tasks and rollout sizes for `run`."""
+    """The protocol's test tasks and rollout sizes for `run` (its test_horizon resolved: never 0)."""
     plan = config.protocol_object.plan(run.task_set, config.seed, config.episodes, config.horizon, run.config)
-    return dataclasses.replace(plan, test_horizon=config.test_horizon)
+    return dataclasses.replace(plan, test_horizon=config.test_horizon or plan.horizon)
 
 
 def ppo_variants(config: EvalConfig, plan: Plan) -> int:
@@ -217,10 +217,10 @@ def maml_curve(run: Run, env, eval_env, plan: Plan, rng: jax.Array, eval_steps: 
     def run_all(theta, tasks, rng):
         return update_curve(env, eval_env, adapter.policy.apply, adapter.update, adapter.advantage_fn, theta,
                             jax.vmap(adapter.init_opt_state)(theta), tasks, rng, plan.updates, plan.horizon, eval_steps,
-                            plan.eval_horizon)
+                            plan.test_horizon)
 
     log(f"{run.algorithm} curve: compiling one call over {n} tasks, {plan.updates} updates of {plan.episodes} "
-        f"episodes x {plan.horizon} steps, each scored by a {plan.eval_horizon}-step episode")
+        f"episodes x {plan.horizon} steps, each scored by a {plan.test_horizon}-step episode")
     return run_jitted(f"{run.algorithm} curve", run_all, (theta, plan.tasks, rng), log)
 
 
@@ -243,7 +243,7 @@ def ppo_curve(run: Run, ppo: PPOConfig, env, eval_env, plan: Plan, rng: jax.Arra
         params = baseline.init_params(adapter.policy, init_rng, n)
         return update_curve(env, eval_env, adapter.policy.apply, update, adapter.advantage_fn, params,
                             jax.vmap(optimizer.init)(params), tasks, rollout_rng, ppo.n_updates, plan.horizon, eval_steps,
-                            plan.eval_horizon)
+                            plan.test_horizon)
 
     log(f"PPO baseline: compiling one call over {n} tasks, {ppo.n_updates} updates ({ppo.optimizer}, lr {ppo.lr}) "
         f"of {plan.episodes} episodes x {plan.horizon} steps")
@@ -336,7 +336,7 @@ def evaluate(config: EvalConfig, log: Log = _quiet) -> dict:
     families = plan.families
     env = task_set.make_env(families, plan.per_family * plan.episodes)
     eval_env = task_set.make_env(families, plan.per_family)
-    for name, steps in (("horizon", plan.horizon), ("test_horizon", plan.eval_horizon)):
+    for name, steps in (("horizon", plan.horizon), ("test_horizon", plan.test_horizon)):
         if steps > env.episode_length:
             raise ValueError(f"{name} {steps} exceeds the env's episode_length {env.episode_length}")
     log(f"{run.algorithm} run {run.dir}, task set {run.task_set_name}, iteration {run.iteration}; protocol "
@@ -354,7 +354,7 @@ def evaluate(config: EvalConfig, log: Log = _quiet) -> dict:
         "ppo_variants_per_family": ppo_variants(config, plan) if config.baseline else None,
         "episodes_per_update": plan.episodes,
         "horizon": plan.horizon,
-        "test_horizon": plan.eval_horizon,
+        "test_horizon": plan.test_horizon,
         "intervals": config.protocol_settings.intervals,
     }
     reused = reused_baseline(config.baseline_from, result) if config.baseline and config.baseline_from else None

@@ -50,11 +50,6 @@ class Plan:
     horizon: int
     test_horizon: int = 0
 
-    @property
-    def eval_horizon(self) -> int:
-        """Env steps of the deterministic test episode: `test_horizon`, or the horizon (0)."""
-        return self.test_horizon or self.horizon
-
     def first_variants(self, n_families: int, n: int) -> Plan:
         """The plan restricted to the first `n` variants of every family (tasks stay family-major).
 
