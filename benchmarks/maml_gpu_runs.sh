@@ -9,13 +9,18 @@
 # Call it until every run holds eval/eval.json. TRAIN_BUDGET_S (default 380) is each run's training
 # time per call, BUDGET_S (default 540) the call's (gpu_session.sh); the rest is for meta-testing.
 # ONLY="NAME ..." runs just those (names of their run directories), all side by side (JOBS to limit).
+# IMPL=warp (once warp-lang is staged, gpu_session.sh) runs the reach set under MuJoCo Warp instead, in
+# runs/gpu-warp (packed into $OUT/runs-gpu-warp.tgz): the preset's control on seeds 0 and 1, a meta-batch
+# of 40 tasks (ProMP's and pytorch-maml-rl's) and a larger outer trust region.
 set -u
 train_budget=${TRAIN_BUDGET_S:-380}
+impl=${IMPL:-jax}
 job="bash benchmarks/gpu_train_job.sh"
-test50() { echo "--variants 50 --adapt-steps 5 --report-steps 0 1 5 --no-baseline --impl jax --seed $1"; }
-reach="--task-set ML1:reach-v3 --preset large --iterations 45 --checkpoint-every 5 --impl jax"
-push="--task-set ML1:push-v3 --meta-batch-size 20 --episodes-per-task 10 --iterations 80 --checkpoint-every 5 --impl jax"
-runs=(
+test50() { echo "--variants 50 --adapt-steps 5 --report-steps 0 1 5 --no-baseline --impl $impl --seed $1"; }
+reach="--task-set ML1:reach-v3 --preset large --iterations 45 --checkpoint-every 5 --impl $impl"
+push="--task-set ML1:push-v3 --meta-batch-size 20 --episodes-per-task 10 --iterations 80 --checkpoint-every 5 --impl $impl"
+case "$impl" in
+  jax) root=gpu runs=(
   "$job runs/gpu/reach-mb40-e20 $train_budget '$(test50 0)' $reach --meta-batch-size 40"
   "$job runs/gpu/reach-mb20-e40 $train_budget '$(test50 0)' $reach --episodes-per-task 40"
   "$job runs/gpu/reach-mb20-e20-msgd $train_budget '$(test50 0)' $reach --learn-inner-lr"
@@ -24,15 +29,23 @@ runs=(
   "$job runs/gpu/reach-mb20-e20-h256 $train_budget '$(test50 0)' $reach --hidden-sizes 256 256"
   "$job runs/gpu/reach-mb20-e20-kl05-std037-s1 $train_budget '$(test50 1)' $reach --inner-step kl --inner-kl-target 0.5 --init-log-std -1.0 --seed 1"
   "$job runs/gpu/push-mb20-e10-s2 $train_budget '$(test50 2)' $push --seed 2"
-)
+  ) ;;
+  warp) root=gpu-warp runs=(
+  "$job runs/gpu-warp/reach-mb20-e20 $train_budget '$(test50 0)' $reach"
+  "$job runs/gpu-warp/reach-mb20-e20-s1 $train_budget '$(test50 1)' $reach --seed 1"
+  "$job runs/gpu-warp/reach-mb40-e20 $train_budget '$(test50 0)' $reach --meta-batch-size 40"
+  "$job runs/gpu-warp/reach-mb20-e20-okl03 $train_budget '$(test50 0)' $reach --outer-max-kl 0.03"
+  ) ;;
+  *) echo "IMPL must be jax or warp; got '$impl'" >&2; exit 2 ;;
+esac
 if [ -n "${ONLY:-}" ]; then  # ONLY="reach-mb20-e40 ...": just these runs (their directory names)
   chosen=()
   for r in "${runs[@]}"; do for name in $ONLY; do [[ "$r" == *" runs/gpu/$name "* ]] && chosen+=("$r"); done; done
   [ ${#chosen[@]} -gt 0 ] || { echo "ONLY=$ONLY names none of the runs" >&2; exit 2; }
   runs=("${chosen[@]}")
 fi
-mkdir -p runs/gpu
+mkdir -p "runs/$root"
 JOBS=${JOBS:-${#runs[@]}} BUDGET_S=${BUDGET_S:-540} bash benchmarks/gpu_session.sh "${runs[@]}"
 status=$?
-[ -n "${OUT:-}" ] && tar -czf "$OUT/runs-gpu.tgz" -C runs gpu
+[ -n "${OUT:-}" ] && tar -czf "$OUT/runs-$root.tgz" -C runs "$root"
 exit $status

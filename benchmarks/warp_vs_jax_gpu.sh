@@ -9,9 +9,10 @@
 #   20 tasks x 10 episodes x 500 steps, twice) under both.
 # mixed: the mixed-family cases under warp. The single mixed:ML10 program (`--variants vmap`: ten
 #   families' warp steps in one XLA program) failed at its first run on 2026-12-23 with "Warp error:
-#   unknown stream"; this separates the cases: one warp call per program (`--variants per-family`),
-#   the single program at 2 000 envs with and without XLA's command buffers, and the ML10-size
-#   meta-iteration over ML10's ten families.
+#   unknown stream", before envs/warp_physics.py kept XLA's stream wrappers (`keep_external_streams`);
+#   this runs it at 2 000 (latency) and 32 768 / 131 072 envs (throughput), one warp call per program
+#   (`--variants per-family`) beside it, ML10's union scene against its families' own (union_scene_cost.py:
+#   what a one-call union step would cost under Warp), and the ML10-size meta-iteration over ML10's ten families.
 # Compiled first, timed one after another (gpu_session.sh WARM=1).
 set -u
 out=${OUT:?OUT must name the results folder}
@@ -30,9 +31,9 @@ case "${1:-single}" in
     mixed="python3 benchmarks/env_throughput.py --tasks mixed:ML10 --steps 50 --repeats 2 --impl warp"
     iteration="python3 benchmarks/meta_iteration.py --size ml10 --families ML10 --repeats 1 --skip-pieces --impl warp"
     commands=(
+      "$mixed --variants vmap --batch-sizes 2000,32768,131072 --out $out/mixed_ml10_warp_vmap.json"
       "$mixed --variants per-family --batch-sizes 32768,131072 --out $out/mixed_ml10_warp_per_family.json"
-      "$mixed --variants vmap --batch-sizes 2000 --out $out/mixed_ml10_warp_vmap_2000.json"
-      "XLA_FLAGS=--xla_gpu_enable_command_buffer= $mixed --variants vmap --batch-sizes 2000 --out $out/mixed_ml10_warp_vmap_2000_nocmdbuf.json"
+      "python3 benchmarks/union_scene_cost.py --families ML10 --impl warp --batch 8192 --steps 20 --repeats 2 --out $out/union_ml10_warp.json"
       "$iteration --out $out/ml10size_ml10_warp.json"
     ) ;;
   *) echo "unknown case '$1'; allowed: single, mixed" >&2; exit 2 ;;

@@ -37,6 +37,15 @@ envs move fixtures welded to the world per env through `body_pos` (the drawer ca
 button boxes, shelves, ...), so `kinematics` recomputes those geoms' `geom_xpos` (m) and `geom_xmat`
 from the env's own body poses at every reset; the steps then keep them, as the fixtures do not move.
 
+XLA's streams. Warp's FFI callback wraps the CUDA stream XLA hands it in a new `wp.Stream` on every call
+it has no captured graph for; the wrapper registers the stream in a process-wide table (one entry per
+stream, no count) and its `__del__` erases the entry, while capturing a graph looks the stream up there.
+A wrapper deleted late (a reference cycle, collected inside another callback) erases the entry that a
+newer wrapper of the same stream needs, and the capture fails with "Warp error: unknown stream"; it
+did for the mixed ML10 program, ten families' warp calls in one program (benchmarks/RESULTS.md §7).
+`keep_external_streams` makes Warp keep one wrapper per (device, stream), registered once and never
+erased (XLA's streams live as long as the process); every `WarpPhysics` applies it.
+
 Box-box pairs use MuJoCo Warp's primitive box-box collider (the native CCD path disabled in this
 model, `mjDSBL_NATIVECCD`), which writes up to 8 contacts, each with its own depth, as MJX's
 JAX box-box collider does (benchmarks/RESULTS.md §4). envs/collision.py's fix of MJX's capsule-box
@@ -87,6 +96,43 @@ _EQUALITY_ROWS = {mujoco.mjtEq.mjEQ_CONNECT: 3, mujoco.mjtEq.mjEQ_WELD: 6, mujoc
 class WarpOverflowError(RuntimeError):
     """MuJoCo Warp had more contacts or constraint rows than its buffers hold (nothing was dropped
     silently: the step that overflowed raised this)."""
+
+
+def keep_external_streams(stream_cls: type | None = None, device_name=str) -> None:
+    """Makes `warp.Stream(device, cuda_stream=handle)` return one wrapper per (device, handle), kept for the
+    process's life, so Warp registers an external (XLA's) stream once and never unregisters it (module
+    docstring, "XLA's streams"). Streams Warp creates itself are unchanged. Idempotent.
+
+    Args:
+      stream_cls: the class to change (default `warp.Stream`; tests pass a stand-in).
+      device_name: maps a `Stream` call's device argument to a key (default: `warp.get_device`'s name).
+    """
+    if stream_cls is None:
+        import warp
+
+        stream_cls, device_name = warp.Stream, lambda device: str(warp.get_device(device))
+    if "_mjx_maml_kept" in vars(stream_cls):
+        return
+    kept: dict[tuple[str, int], object] = {}
+    new, init = stream_cls.__new__, stream_cls.__init__
+
+    def key(device, kwargs):
+        return device_name(device), int(kwargs["cuda_stream"] or 0)
+
+    def kept_new(cls, device=None, *args, **kwargs):
+        if "cuda_stream" in kwargs and key(device, kwargs) in kept:
+            return kept[key(device, kwargs)]
+        return new(cls)
+
+    def kept_init(self, device=None, *args, **kwargs):
+        if "cuda_stream" not in kwargs:
+            init(self, device, *args, **kwargs)
+        elif kept.get(key(device, kwargs)) is not self:
+            init(self, device, *args, **kwargs)
+            kept[key(device, kwargs)] = self
+
+    stream_cls.__new__, stream_cls.__init__ = kept_new, kept_init
+    stream_cls._mjx_maml_kept = kept
 
 
 def candidate_pairs(mjm: mujoco.MjModel) -> list[tuple[int, int, int]]:
@@ -218,6 +264,7 @@ class WarpPhysics:
     def __init__(self, name: str, mj_model: mujoco.MjModel) -> None:
         import warp
 
+        keep_external_streams()
         if warp.config.log_level == warp.LOG_INFO:  # Warp's default: a banner and a line per kernel load, on stdout
             warp.config.log_level = warp.LOG_WARNING
         self.name = name

@@ -221,3 +221,49 @@ def test_autoreset_select_keeps_the_shared_contact_buffer():
     mixed = _where(jnp.asarray(mask), a, b)
     np.testing.assert_array_equal(mixed.data.qpos, np.where(mask[:, None], a.data.qpos, b.data.qpos))
     assert mixed.data._impl.contact__dist.shape == b.data._impl.contact__dist.shape
+
+
+def test_external_stream_wrappers_are_kept_so_a_late_delete_cannot_unregister_the_stream():
+    """Warp's registry of streams has one entry per CUDA stream; each wrapper of an external stream
+    registers it and its `__del__` erases it. A stand-in with that registry: without
+    `keep_external_streams` an old wrapper deleted after a newer one registered leaves the stream
+    unknown (what failed the mixed ML10 program on the GPU); with it there is one wrapper per stream,
+    registered once, and Warp's own streams are created as before."""
+    import gc
+
+    from envs import warp_physics
+
+    def stand_in():
+        registry = {}
+
+        class Stream:
+            def __init__(self, device=None, priority=0, **kwargs):
+                self.cuda_stream = kwargs.get("cuda_stream", object())
+                self.external = "cuda_stream" in kwargs
+                registry[self.cuda_stream] = registry.get(self.cuda_stream, 0) + 1
+
+            def __del__(self):
+                registry.pop(self.cuda_stream, None)  # Warp erases the entry whatever registered it
+
+        return Stream, registry
+
+    xla_stream = 0x7F00
+    Stream, registry = stand_in()
+    old = Stream("cuda:0", cuda_stream=xla_stream)
+    new = Stream("cuda:0", cuda_stream=xla_stream)
+    del old
+    gc.collect()
+    assert xla_stream not in registry and new.cuda_stream == xla_stream  # the failure, reproduced
+
+    Stream, registry = stand_in()
+    warp_physics.keep_external_streams(Stream, device_name=str)
+    warp_physics.keep_external_streams(Stream, device_name=str)  # idempotent
+    first = Stream("cuda:0", cuda_stream=xla_stream)
+    again = Stream("cuda:0", cuda_stream=xla_stream)
+    other_device = Stream("cuda:1", cuda_stream=xla_stream)
+    assert again is first and other_device is not first
+    del first, again
+    gc.collect()
+    assert registry[xla_stream] == 2  # once per device, never erased
+    own_a, own_b = Stream("cuda:0"), Stream("cuda:0")
+    assert own_a is not own_b and not own_a.external and len(registry) == 3  # the external one and Warp's two
