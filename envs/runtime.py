@@ -129,6 +129,40 @@ def _xla_flags_with(cpu_devices: int | None) -> str:
     return " ".join(flags)
 
 
+# The most envs per host device a multi-device CPU run steps with jaxlib's LAPACK kernels
+# (`lapack_may_deadlock`): the trainer's default, 20 per device on 2 devices, ran in every session and CI
+# run; 200 per device (`--preset large`, 2 devices) hung 3 times in 3 on the 2-core CPU (2026-12-23).
+LAPACK_SAFE_ENVS_PER_DEVICE = 20
+
+
+def lapack_may_deadlock(host_devices: int, envs_per_device: int) -> bool:
+    """Whether a run on `host_devices` CPU devices stepping `envs_per_device` MJX envs on each can hang in
+    jaxlib's batched LAPACK kernels (Cholesky, triangular solve: MJX factorises one Hessian per env).
+
+    Below jaxlib 0.11 those kernels split a batch over XLA's intra-op thread pool and wait for it from a
+    pool thread (`ParallelBatchMap`; 0.11 runs the batch inline). With several host devices, each
+    device's kernel can hold a pool thread while it waits for the others', and the process stops with
+    no error: on the 2-core CPU with 2 host devices and 200 envs per device it did every time. Runs
+    where this is True should call `use_xla_linalg_on_cpu` (the trainer does), which costs the trainer's
+    default iteration 1.8x on that CPU (19 vs 10.5 s): so only above LAPACK_SAFE_ENVS_PER_DEVICE."""
+    version = _jaxlib_version()
+    return (host_devices > 1 and envs_per_device > LAPACK_SAFE_ENVS_PER_DEVICE
+            and version is not None and version < (0, 11))
+
+
+def use_xla_linalg_on_cpu() -> None:
+    """Lowers `lax.linalg.cholesky` and `triangular_solve` on the CPU to XLA's own HLO ops (expanded into
+    plain loops by XLA:CPU) instead of the LAPACK calls of `lapack_may_deadlock`. For the whole
+    process, from the next lowering on; idempotent. A matrix that is not positive definite gives NaN
+    under LAPACK but unspecified values under XLA's op (MJX factorises only positive-definite ones: the
+    mass matrix and the Newton solver's Hessian)."""
+    from jax._src.interpreters import mlir
+    from jax._src.lax import linalg
+
+    mlir.register_lowering(linalg.cholesky_p, linalg._cholesky_lowering, platform="cpu")
+    mlir.register_lowering(linalg.triangular_solve_p, linalg._triangular_solve_lowering, platform="cpu")
+
+
 def configure(cpu_devices: int | None = None, compile_cache: str | os.PathLike[str] | None = DEFAULT_CACHE) -> None:
     """Sets the process-level settings; call it before anything starts JAX's backends.
 

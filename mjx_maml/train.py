@@ -503,7 +503,11 @@ def main(argv: list[str] | None = None) -> None:
             _, settings = load_algorithm(config)
             import envs.runtime
 
-            envs.runtime.configure(cpu_devices=config.cpu_devices or default_cpu_devices(settings.meta_batch_size))
+            cpu_devices = config.cpu_devices or default_cpu_devices(settings.meta_batch_size)
+            envs.runtime.configure(cpu_devices=cpu_devices)
+            envs_per_device = settings.meta_batch_size * getattr(settings, "episodes_per_task", 1) // cpu_devices
+            if envs.runtime.lapack_may_deadlock(cpu_devices, envs_per_device):
+                envs.runtime.use_xla_linalg_on_cpu()
         train(config)
     except ValueError as err:
         cli.exit_with_error(PROG, err, 2)

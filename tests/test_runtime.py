@@ -109,3 +109,33 @@ def test_configure_in_a_configured_process_is_a_no_op_and_checks_its_arguments()
     assert os.environ.get("XLA_FLAGS", "") == flags
     with pytest.raises(ValueError, match="cpu_devices must be a positive integer or None; got 0"):
         envs.runtime.configure(cpu_devices=0)
+
+
+XLA_LINALG = """
+import json, envs
+envs.runtime.configure(cpu_devices=2, compile_cache=None)
+import jax, numpy as np
+rng = np.random.default_rng(0)
+a = rng.normal(size=(64, 15, 15)).astype(np.float32)
+spd = a @ np.swapaxes(a, -1, -2) + 15 * np.eye(15, dtype=np.float32)
+rhs = rng.normal(size=(64, 15)).astype(np.float32)
+solve = jax.jit(jax.vmap(lambda m, r: jax.scipy.linalg.cho_solve(jax.scipy.linalg.cho_factor(m), r)))
+before = "lapack" in solve.lower(spd, rhs).as_text()
+envs.runtime.use_xla_linalg_on_cpu()
+solve = jax.jit(jax.vmap(lambda m, r: jax.scipy.linalg.cho_solve(jax.scipy.linalg.cho_factor(m), r)))
+after = "lapack" in solve.lower(spd, rhs).as_text()
+x = np.asarray(solve(spd, rhs))
+print(json.dumps({"before": before, "after": after, "residual": float(np.abs(np.einsum("bij,bj->bi", spd, x) - rhs).max())}))
+"""
+
+
+def test_multi_device_runs_with_big_batches_lower_cholesky_to_xla_ops_not_lapack():
+    """jaxlib < 0.11's batched LAPACK kernels can hang a multi-device CPU run (`lapack_may_deadlock`): the
+    rule picks the runs that hung (2 devices, 200 envs each) and not the trainer's default (20 each) or a
+    single device; `use_xla_linalg_on_cpu` takes LAPACK out of the lowered program and solves alike."""
+    old = envs.runtime.lapack_may_deadlock.__globals__["_jaxlib_version"]() < (0, 11)
+    assert envs.runtime.lapack_may_deadlock(2, 200) is old
+    assert not envs.runtime.lapack_may_deadlock(2, envs.runtime.LAPACK_SAFE_ENVS_PER_DEVICE)
+    assert not envs.runtime.lapack_may_deadlock(1, 10_000)
+    out = run_child(XLA_LINALG)
+    assert out["before"] and not out["after"] and out["residual"] < 1e-4
