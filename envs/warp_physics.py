@@ -41,8 +41,9 @@ XLA's streams. Warp's FFI callback wraps the CUDA stream XLA hands it in a new `
 it has no captured graph for; the wrapper registers the stream in a process-wide table (one entry per
 stream, no count) and its `__del__` erases the entry, while capturing a graph looks the stream up there.
 A wrapper deleted late (a reference cycle, collected inside another callback) erases the entry that a
-newer wrapper of the same stream needs, and the capture fails with "Warp error: unknown stream"; it
-did for the mixed ML10 program, ten families' warp calls in one program (benchmarks/RESULTS.md §7).
+newer wrapper of the same stream needs, and the capture fails with "Warp error: unknown stream", the
+failure of the mixed ML10 program (ten families' warp calls in one program; benchmarks/RESULTS.md §7:
+this is its likely cause, read from Warp's source, not yet confirmed on a GPU).
 `keep_external_streams` makes Warp keep one wrapper per (device, stream), registered once and never
 erased (XLA's streams live as long as the process); every `WarpPhysics` applies it.
 
