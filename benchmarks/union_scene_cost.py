@@ -81,7 +81,9 @@ def physics(mj_model, impl: str):
         return warp.model, warp.data0, warp.step, {**shape, "ncon": warp.contacts_per_world, "nefc": warp.njmax}
     mx = mjx.put_model(mj_model)
     d0 = mjx.make_data(mx)
-    step = lambda m, d: jax.lax.fori_loop(0, scene.FRAME_SKIP, lambda _, x: mjx.step(m, x), d)  # noqa: E731
+    def step(m, d):
+        return jax.lax.fori_loop(0, scene.FRAME_SKIP, lambda _, x: mjx.step(m, x), d)
+
     return mx, d0, step, {**shape, "ncon": int(d0._impl.contact.dist.shape[0]), "nefc": int(d0._impl.efc_J.shape[0])}
 
 

@@ -505,6 +505,7 @@ def main(argv: list[str] | None = None) -> None:
 
             cpu_devices = config.cpu_devices or default_cpu_devices(settings.meta_batch_size)
             envs.runtime.configure(cpu_devices=cpu_devices)
+            # an algorithm without episodes per task steps one env per task
             envs_per_device = settings.meta_batch_size * getattr(settings, "episodes_per_task", 1) // cpu_devices
             if envs.runtime.lapack_may_deadlock(cpu_devices, envs_per_device):
                 envs.runtime.use_xla_linalg_on_cpu()
