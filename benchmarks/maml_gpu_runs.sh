@@ -11,7 +11,8 @@
 # ONLY="NAME ..." runs just those (names of their run directories), all side by side (JOBS to limit).
 # IMPL=warp (once warp-lang is staged, gpu_session.sh) runs the reach set under MuJoCo Warp instead, in
 # runs/gpu-warp (packed into $OUT/runs-gpu-warp.tgz): the preset's control on seeds 0 and 1, a meta-batch
-# of 40 tasks (ProMP's and pytorch-maml-rl's) and a larger outer trust region.
+# of 40 tasks (ProMP's and pytorch-maml-rl's), a larger outer trust region, and the CPU's best arm (the
+# KL-sized inner step 0.5 with std 0.37, §11) alone and with the meta-batch of 40.
 set -u
 train_budget=${TRAIN_BUDGET_S:-380}
 impl=${IMPL:-jax}
@@ -35,12 +36,14 @@ case "$impl" in
   "$job runs/gpu-warp/reach-mb20-e20-s1 $train_budget '$(test50 1)' $reach --seed 1"
   "$job runs/gpu-warp/reach-mb40-e20 $train_budget '$(test50 0)' $reach --meta-batch-size 40"
   "$job runs/gpu-warp/reach-mb20-e20-okl03 $train_budget '$(test50 0)' $reach --outer-max-kl 0.03"
+  "$job runs/gpu-warp/reach-mb20-e20-kl05-std037 $train_budget '$(test50 0)' $reach --inner-step kl --inner-kl-target 0.5 --init-log-std -1.0"
+  "$job runs/gpu-warp/reach-mb40-e20-kl05-std037 $train_budget '$(test50 0)' $reach --meta-batch-size 40 --inner-step kl --inner-kl-target 0.5 --init-log-std -1.0"
   ) ;;
   *) echo "IMPL must be jax or warp; got '$impl'" >&2; exit 2 ;;
 esac
 if [ -n "${ONLY:-}" ]; then  # ONLY="reach-mb20-e40 ...": just these runs (their directory names)
   chosen=()
-  for r in "${runs[@]}"; do for name in $ONLY; do [[ "$r" == *" runs/gpu/$name "* ]] && chosen+=("$r"); done; done
+  for r in "${runs[@]}"; do for name in $ONLY; do [[ "$r" == *" runs/$root/$name "* ]] && chosen+=("$r"); done; done
   [ ${#chosen[@]} -gt 0 ] || { echo "ONLY=$ONLY names none of the runs" >&2; exit 2; }
   runs=("${chosen[@]}")
 fi

@@ -2,7 +2,7 @@
 # impl="warp" against impl="jax" on one GPU (GitHub issue 17 item 4; benchmarks/RESULTS.md §4 and §7),
 # one device call, once warp-lang is staged (gpu_session.sh's header: the call carrying the last part,
 # or any later call on the same warm machine):
-#   OUT=$OUT bash benchmarks/warp_vs_jax_gpu.sh [single | mixed]
+#   OUT=$OUT bash benchmarks/warp_vs_jax_gpu.sh [single | mixed | union]
 # single (the default): push-v3 env-step latency and throughput at 20 / 200 / 2 000 / 32 768 envs
 #   under both impls, warp also without its per-step overflow check ($MJX_MAML_WARP_OVERFLOW_CHECK=off:
 #   what the check's host callback costs), then the ML10-size meta-iteration of one family (reach-v3,
@@ -13,6 +13,10 @@
 #   this runs it at 2 000 (latency) and 32 768 / 131 072 envs (throughput), one warp call per program
 #   (`--variants per-family`) beside it, ML10's union scene against its families' own (union_scene_cost.py:
 #   what a one-call union step would cost under Warp), and the ML10-size meta-iteration over ML10's ten families.
+#   Measured on 2026-12-23 (ninth session, RESULTS.md §7): every case ran, the stream fix held.
+# union: what the mixed case left open. ML10's union scene against its families under warp at the
+#   meta-iteration's sizes (200 envs: ML10-size, 20 per family; 2 000), mixed:ML10 as one program at
+#   524 288 envs, the trainer's default meta-iteration under both impls.
 # Compiled first, timed one after another (gpu_session.sh WARM=1).
 set -u
 out=${OUT:?OUT must name the results folder}
@@ -36,6 +40,15 @@ case "${1:-single}" in
       "python3 benchmarks/union_scene_cost.py --families ML10 --impl warp --batch 8192 --steps 20 --repeats 2 --out $out/union_ml10_warp.json"
       "$iteration --out $out/ml10size_ml10_warp.json"
     ) ;;
-  *) echo "unknown case '$1'; allowed: single, mixed" >&2; exit 2 ;;
+  union)
+    union="python3 benchmarks/union_scene_cost.py --families ML10 --impl warp --steps 20 --repeats 3"
+    commands=(
+      "$union --batch 200 --out $out/union_ml10_warp_200.json"
+      "$union --batch 2000 --out $out/union_ml10_warp_2000.json"
+      "python3 benchmarks/env_throughput.py --tasks mixed:ML10 --steps 50 --repeats 2 --impl warp --variants vmap --batch-sizes 524288 --out $out/mixed_ml10_warp_524k.json"
+      "python3 benchmarks/meta_iteration.py --size default --repeats 2 --skip-pieces --impl warp --out $out/default_warp.json"
+      "python3 benchmarks/meta_iteration.py --size default --repeats 2 --skip-pieces --impl jax --out $out/default_jax.json"
+    ) ;;
+  *) echo "unknown case '$1'; allowed: single, mixed, union" >&2; exit 2 ;;
 esac
 WARM=1 BUDGET_S=${BUDGET_S:-560} bash benchmarks/gpu_session.sh "${commands[@]}"

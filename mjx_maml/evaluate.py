@@ -260,6 +260,21 @@ def method_results(curve: Curve, steps: list[int], families: tuple[str, ...], co
     return out
 
 
+def per_variant(curve: Curve, steps: list[int], plan: Plan) -> list[dict]:
+    """eval.json's per-variant record of one method, in the plan's (family-major) task order: each
+    variant's family, Meta-World's `rand_vec` (object / goal positions, metres) and its deterministic
+    episode's success and return after each of `steps` updates: which variants a method misses."""
+    import numpy as np
+
+    rows = [curve.eval_steps.index(k) for k in steps]
+    success, ret = np.asarray(curve.eval_success)[rows], np.asarray(curve.eval_return)[rows]
+    rand_vec = np.asarray(plan.tasks.rand_vec)
+    return [{"family": plan.families[i // (len(rand_vec) // len(plan.families))],
+             "rand_vec": [round(float(x), 6) for x in rand_vec[i]],
+             "success": success[:, i].tolist(), "return": [round(float(x), 3) for x in ret[:, i]]}
+            for i in range(len(rand_vec))]
+
+
 # eval.json entries that must agree for an earlier evaluation's PPO results to be reused.
 BASELINE_KEYS = ("families", "variants_per_family", "ppo_variants_per_family", "episodes_per_update", "horizon",
                  "test_horizon", "protocol")
@@ -363,6 +378,7 @@ def evaluate(config: EvalConfig, log: Log = _quiet) -> dict:
     maml = maml_curve(run, env, eval_env, plan, maml_rng, tuple(config.steps), log)
     timings["maml_s"] = time.perf_counter() - t0
     result["maml"] = method_results(maml, config.steps, families, config)
+    result["maml"]["per_variant"] = per_variant(maml, config.steps, plan)
     result["maml"]["data"] = {
         "return": np.asarray(maml.data_return).mean(-1).tolist(), "success": np.asarray(maml.data_success).mean(-1).tolist()
     }
@@ -382,6 +398,7 @@ def evaluate(config: EvalConfig, log: Log = _quiet) -> dict:
                         task_set.make_env(families, ppo_plan.per_family), ppo_plan, ppo_rng, tuple(ppo_steps), log)
         timings["ppo_s"] = time.perf_counter() - t0
         result["ppo"] = method_results(ppo, ppo_steps, families, config)
+        result["ppo"]["per_variant"] = per_variant(ppo, ppo_steps, ppo_plan)
         result["ppo"]["report_steps"] = list(config.ppo.steps)
         result["ppo"]["optimizer"], result["ppo"]["lr"] = config.ppo.optimizer, config.ppo.lr
         per_update = plan.episodes * plan.horizon

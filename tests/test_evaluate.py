@@ -62,6 +62,15 @@ def test_end_to_end_outputs_match_eval_json(evaluated):
             for family in ("reach", "reach-left", "all"):
                 assert len(result[section][key][family]) == len(result[section]["steps"])
                 assert all(e["n"] == (6 if family == "all" else 3) for e in result[section][key][family])
+        # per variant, family-major: each family's mean success per step is the summary's
+        variants = result[section]["per_variant"]
+        assert [v["family"] for v in variants] == ["reach"] * 3 + ["reach-left"] * 3
+        assert len({tuple(v["rand_vec"]) for v in variants}) == 6 and all(len(v["rand_vec"]) == 6 for v in variants)
+        for family, chosen in (("reach", variants[:3]), ("reach-left", variants[3:])):
+            for row, e in enumerate(result[section]["success"][family]):
+                assert np.mean([v["success"][row] for v in chosen]) == pytest.approx(e["mean"])
+            for row, e in enumerate(result[section]["return"][family]):
+                assert np.mean([v["return"][row] for v in chosen]) == pytest.approx(e["mean"], rel=1e-4)
 
     table2 = (out / "table.md").read_text().split("## Table II")[1]
     rows = table_cells(table2)
@@ -128,8 +137,6 @@ def test_ppo_baseline_on_fewer_variants(run_dir, tmp_path):
 def test_train_split_adapts_on_the_training_variants(run_dir, tmp_path):
     """--split train plans the run's training families and their variants (drawn as training samples
     them, not the test split's), and eval.json's rows are those families."""
-    import envs.task_sets
-
     config = evaluate.EvalConfig(run_dir=run_dir, split="train", variants=2, adapt_steps=1, episodes=2, horizon=12,
                                  baseline=False)
     run = runs.load_run(run_dir)

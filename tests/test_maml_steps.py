@@ -164,4 +164,10 @@ def test_diagnostics_are_logged_every_iteration(tmp_path, outer_step):
         assert all(np.isfinite(line[k]) for k in DIAGNOSTICS)
         assert line["gap_return"] == pytest.approx(line["post_return"] - line["pre_return"], rel=1e-5, abs=1e-4)
         assert 0 <= line["inner_kl"] <= line["inner_kl_max"]
+        if outer_step == "trpo":  # the constrained KL (the adapted policies') within its bound, and the share taken
+            assert 0 <= line["outer_trpo_kl"] <= config.maml.outer_max_kl * (1 + 1e-5)
+            assert 0 <= line["outer_trpo_fraction"] <= 1
+            assert (line["outer_trpo_kl"] > 0) == (line["outer_steps"] == 1.0)
+        else:
+            assert "outer_trpo_kl" not in line
     assert set(DIAGNOSTICS) <= tensorboard_tags(tmp_path / "run" / "tb")

@@ -236,7 +236,10 @@ class MAMLLearner:
         Returns:
           (params, inner_lrs, opt_state, info) with info's scalars `outer_loss` (before the step),
           `grad_norm` (of the first meta-gradient) and `outer_steps` (Adam steps taken, or 1 / 0 for
-          an accepted / rejected TRPO step); averaged over `axis_name` if given.
+          an accepted / rejected TRPO step); with "trpo" also `outer_trpo_kl` (the accepted step's
+          KL of the adapted policies, the constrained one: at most `outer_max_kl`, 0 if rejected) and
+          `outer_trpo_fraction` (the line search's accepted share of the full step); averaged over
+          `axis_name` if given.
         """
         c = self.config
         mean = (lambda x: jax.lax.pmean(x, axis_name)) if axis_name is not None else (lambda x: x)
@@ -260,6 +263,7 @@ class MAMLLearner:
             params, inner_lrs = self._split_meta(meta, inner_lrs)
             return params, inner_lrs, opt_state, {
                 "outer_loss": info.loss_before, "grad_norm": info.grad_norm, "outer_steps": info.accepted.astype(jnp.float32),
+                "outer_trpo_kl": info.kl, "outer_trpo_fraction": info.step_fraction,
             }
 
         phi_start = jax.lax.stop_gradient(loss_and_phi(meta)[1]) if c.outer_kl_stop > 0 else None
