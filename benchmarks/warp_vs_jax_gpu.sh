@@ -13,7 +13,7 @@
 #   this runs it at 2 000 (latency) and 32 768 / 131 072 envs (throughput), one warp call per program
 #   (`--variants per-family`) beside it, ML10's union scene against its families' own (union_scene_cost.py:
 #   what a one-call union step would cost under Warp), and the ML10-size meta-iteration over ML10's ten families.
-#   Measured on 2026-12-23 (ninth session, RESULTS.md §7): every case ran, the stream fix held.
+#   Measured on 2026-12-23 (tenth session, RESULTS.md §7): every case ran, the stream fix held.
 # union: what the mixed case left open. ML10's union scene against its families under warp at the
 #   meta-iteration's sizes (200 envs: ML10-size, 20 per family; 2 000), mixed:ML10 as one program at
 #   524 288 envs, the trainer's default meta-iteration under both impls.

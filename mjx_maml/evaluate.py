@@ -269,8 +269,8 @@ def per_variant(curve: Curve, steps: list[int], plan: Plan) -> list[dict]:
     rows = [curve.eval_steps.index(k) for k in steps]
     success, ret = np.asarray(curve.eval_success)[rows], np.asarray(curve.eval_return)[rows]
     rand_vec = np.asarray(plan.tasks.rand_vec)
-    return [{"family": plan.families[i // (len(rand_vec) // len(plan.families))],
-             "rand_vec": [round(float(x), 6) for x in rand_vec[i]],
+    per_family = len(rand_vec) // len(plan.families)
+    return [{"family": plan.families[i // per_family], "rand_vec": [round(float(x), 6) for x in rand_vec[i]],
              "success": success[:, i].tolist(), "return": [round(float(x), 3) for x in ret[:, i]]}
             for i in range(len(rand_vec))]
 
@@ -417,13 +417,15 @@ def evaluate(config: EvalConfig, log: Log = _quiet) -> dict:
 
 
 def summary_line(result: dict, out_dir: Path) -> str:
-    """`done: ...`: the run and checkpoint evaluated, the final success rates over all test families,
-    where the outputs are and the wall-clock."""
+    """`done: ...`: the run and checkpoint evaluated, the final success rates over all evaluated
+    families (the test families, or the training ones with `--split train`), where the outputs are
+    and the wall-clock."""
     from mjx_maml import report
 
     parts = [f"{label} {100 * report.at_step(result[section], 'success', 'all', step)['mean']:.1f}%"
              for label, section, step in report.table2_sections(result)]
-    return (f"done: {result['run']['dir']} (iteration {result['run']['iteration']}) on {len(result['families'])} test "
+    split = result["config"]["split"] if result["protocol"] == "variants" else "test"
+    return (f"done: {result['run']['dir']} (iteration {result['run']['iteration']}) on {len(result['families'])} {split} "
             f"families, success over all: {', '.join(parts)}; outputs in {out_dir} "
             f"({result['wall_clock']['total_s']:.0f} s)")
 

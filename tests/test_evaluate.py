@@ -149,6 +149,7 @@ def test_train_split_adapts_on_the_training_variants(run_dir, tmp_path):
     result = evaluate.evaluate(dataclasses.replace(config, out_dir=tmp_path / "eval"))
     assert set(result["maml"]["success"]) == {*run.task_set.train_families, "all"}
     assert result["config"]["impl"] == "auto" and result["impl"] == "jax"  # the physics used, resolved
+    assert f"on {len(plan.families)} train families, success over all" in evaluate.summary_line(result, tmp_path)
 
 
 def test_metaworld_protocol(run_dir, tmp_path):
