@@ -12,13 +12,16 @@
 # IMPL=warp (once warp-lang is staged, gpu_session.sh) runs the reach set under MuJoCo Warp instead, in
 # runs/gpu-warp (packed into $OUT/runs-gpu-warp.tgz): the preset's control on seeds 0 and 1, a meta-batch
 # of 40 tasks (ProMP's and pytorch-maml-rl's), a larger outer trust region, and the CPU's best arm (the
-# KL-sized inner step 0.5 with std 0.37, §11) alone and with the meta-batch of 40.
+# KL-sized inner step 0.5 with std 0.37, §11) alone and with the meta-batch of 40; and the preset on
+# ML1W:reach-v3 (examples/wide_goals.py: 1 000 training goals, ML1's test goals), seeds 0 and 1.
+# The first six ran on 2026-12-23 (§11, tenth session): ONLY="reach-wide-mb20-e20 reach-wide-mb20-e20-s1".
 set -u
 train_budget=${TRAIN_BUDGET_S:-380}
 impl=${IMPL:-jax}
 job="bash benchmarks/gpu_train_job.sh"
 test50() { echo "--variants 50 --adapt-steps 5 --report-steps 0 1 5 --no-baseline --impl $impl --seed $1"; }
 reach="--task-set ML1:reach-v3 --preset large --iterations 45 --checkpoint-every 5 --impl $impl"
+wide="--imports examples.wide_goals ${reach/ML1:reach-v3/ML1W:reach-v3}"  # ML1's test goals, 1 000 training goals
 push="--task-set ML1:push-v3 --meta-batch-size 20 --episodes-per-task 10 --iterations 80 --checkpoint-every 5 --impl $impl"
 case "$impl" in
   jax) root=gpu runs=(
@@ -38,6 +41,8 @@ case "$impl" in
   "$job runs/gpu-warp/reach-mb20-e20-okl03 $train_budget '$(test50 0)' $reach --outer-max-kl 0.03"
   "$job runs/gpu-warp/reach-mb20-e20-kl05-std037 $train_budget '$(test50 0)' $reach --inner-step kl --inner-kl-target 0.5 --init-log-std -1.0"
   "$job runs/gpu-warp/reach-mb40-e20-kl05-std037 $train_budget '$(test50 0)' $reach --meta-batch-size 40 --inner-step kl --inner-kl-target 0.5 --init-log-std -1.0"
+  "$job runs/gpu-warp/reach-wide-mb20-e20 $train_budget '$(test50 0)' $wide"
+  "$job runs/gpu-warp/reach-wide-mb20-e20-s1 $train_budget '$(test50 1)' $wide --seed 1"
   ) ;;
   *) echo "IMPL must be jax or warp; got '$impl'" >&2; exit 2 ;;
 esac
