@@ -23,7 +23,9 @@ from jax.flatten_util import ravel_pytree
 class TRPOInfo(NamedTuple):
     """What one step did: `accepted` () bool, `kl` () the accepted step's KL (0 if rejected),
     `loss_before` / `loss_after` (), `step_fraction` () the accepted backtracking factor (0 if none),
-    `grad_norm` () the loss gradient's norm."""
+    `grad_norm` () the loss gradient's norm, and why the line search shrank the step:
+    `rejected_by_kl` () int, the tried steps whose KL exceeded the bound (or was not finite), and
+    `rejected_by_loss` () int, those within the bound whose loss did not decrease."""
 
     accepted: jax.Array
     kl: jax.Array
@@ -31,6 +33,8 @@ class TRPOInfo(NamedTuple):
     loss_after: jax.Array
     step_fraction: jax.Array
     grad_norm: jax.Array
+    rejected_by_kl: jax.Array
+    rejected_by_loss: jax.Array
 
 
 def conjugate_gradient(matvec: Callable[[jax.Array], jax.Array], b: jax.Array, iters: int) -> jax.Array:
@@ -89,20 +93,23 @@ def trpo_step(
     full_step = jnp.sqrt(2.0 * max_kl / jnp.maximum(quadratic, 1e-20)) * direction
 
     def try_step(carry):
-        k, _, _, _, _ = carry
+        k, _, _, _, _, by_kl, by_loss = carry
         fraction = line_search_ratio ** k.astype(flat.dtype)
         candidate = flat + fraction * full_step
         loss, kl = mean((loss_flat(candidate), kl_flat(candidate)))
-        ok = (loss < loss0) & (kl <= max_kl) & jnp.isfinite(loss) & jnp.isfinite(kl)
-        return k + 1, ok, jnp.where(ok, fraction, 0.0), jnp.where(ok, kl, 0.0), jnp.where(ok, loss, loss0)
+        within = (kl <= max_kl) & jnp.isfinite(kl)
+        decreased = (loss < loss0) & jnp.isfinite(loss)
+        ok = within & decreased
+        return (k + 1, ok, jnp.where(ok, fraction, 0.0), jnp.where(ok, kl, 0.0), jnp.where(ok, loss, loss0),
+                by_kl + ~within, by_loss + (within & ~decreased))
 
     def searching(carry):
-        k, ok, _, _, _ = carry
+        k, ok = carry[:2]
         return (k < line_search_steps) & ~ok
 
-    zero = jnp.zeros((), flat.dtype)
-    _, accepted, fraction, kl, loss = jax.lax.while_loop(
-        searching, try_step, (jnp.zeros((), jnp.int32), jnp.zeros((), bool), zero, zero, loss0)
+    zero, count = jnp.zeros((), flat.dtype), jnp.zeros((), jnp.int32)
+    _, accepted, fraction, kl, loss, by_kl, by_loss = jax.lax.while_loop(
+        searching, try_step, (count, jnp.zeros((), bool), zero, zero, loss0, count, count)
     )
     new_flat = flat + fraction * full_step
-    return unravel(new_flat), TRPOInfo(accepted, kl, loss0, loss, fraction, jnp.linalg.norm(grad))
+    return unravel(new_flat), TRPOInfo(accepted, kl, loss0, loss, fraction, jnp.linalg.norm(grad), by_kl, by_loss)

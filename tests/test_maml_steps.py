@@ -8,6 +8,7 @@ import json
 import struct as pystruct
 
 import jax
+from jax.flatten_util import ravel_pytree
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -88,7 +89,22 @@ def test_trpo_step_is_rejected_when_no_step_satisfies_the_bound():
 
     new, info = trpo_step(loss, kl_plus_offset, params, 1e-2, 10, 1e-5, 5, 0.5)
     assert not bool(info.accepted) and float(info.step_fraction) == 0.0
+    assert int(info.rejected_by_kl) == 5 and int(info.rejected_by_loss) == 0  # every tried step, and for its KL
     assert all(np.array_equal(a, b) for a, b in zip(jax.tree.leaves(new), jax.tree.leaves(params)))
+
+
+def test_trpo_step_counts_the_steps_that_do_not_lower_the_loss():
+    """Within the KL bound but with a loss that rises at every tried step size, each is rejected for its loss."""
+    policy, params, traj, adv = toy_task(seed=2)
+    flat0 = ravel_pytree(params)[0]
+
+    def loss(p):  # the surrogate's descent direction, under a penalty steep enough to undo every tried step
+        return (-losses.surrogate(policy.log_prob(p, traj.obs, traj.action), traj.logp, adv)
+                + 1e6 * jnp.sum((ravel_pytree(p)[0] - flat0) ** 2))
+
+    new, info = trpo_step(loss, lambda p: policy.kl(params, p, traj.obs), params, 1e-2, 10, 1e-5, 4, 0.5)
+    assert not bool(info.accepted)
+    assert int(info.rejected_by_loss) == 4 and int(info.rejected_by_kl) == 0
 
 
 def test_obs_stats_merge_batches_exactly_like_one_pass():
@@ -168,6 +184,11 @@ def test_diagnostics_are_logged_every_iteration(tmp_path, outer_step):
             assert 0 <= line["outer_trpo_kl"] <= config.maml.outer_max_kl * (1 + 1e-5)
             assert 0 <= line["outer_trpo_fraction"] <= 1
             assert (line["outer_trpo_kl"] > 0) == (line["outer_steps"] == 1.0)
+            tried = line["outer_trpo_rejected_kl"] + line["outer_trpo_rejected_loss"] + line["outer_steps"]
+            assert tried <= config.maml.line_search_steps
+            if line["outer_steps"] == 1.0:  # the accepted step is line_search_ratio ** (steps rejected before it)
+                rejected = line["outer_trpo_rejected_kl"] + line["outer_trpo_rejected_loss"]
+                assert line["outer_trpo_fraction"] == pytest.approx(config.maml.line_search_ratio ** rejected, rel=1e-5)
         else:
             assert "outer_trpo_kl" not in line
     assert set(DIAGNOSTICS) <= tensorboard_tags(tmp_path / "run" / "tb")

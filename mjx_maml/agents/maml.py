@@ -238,8 +238,10 @@ class MAMLLearner:
           `grad_norm` (of the first meta-gradient) and `outer_steps` (Adam steps taken, or 1 / 0 for
           an accepted / rejected TRPO step); with "trpo" also `outer_trpo_kl` (the accepted step's
           KL of the adapted policies, the constrained one: at most `outer_max_kl`, 0 if rejected) and
-          `outer_trpo_fraction` (the line search's accepted share of the full step); averaged over
-          `axis_name` if given.
+          `outer_trpo_fraction` (the line search's accepted share of the full step),
+          `outer_trpo_rejected_kl` / `outer_trpo_rejected_loss` (the backtracking steps that exceeded the
+          KL bound / kept it but did not decrease the loss: which of the two shrank the step); averaged
+          over `axis_name` if given.
         """
         c = self.config
         mean = (lambda x: jax.lax.pmean(x, axis_name)) if axis_name is not None else (lambda x: x)
@@ -264,6 +266,8 @@ class MAMLLearner:
             return params, inner_lrs, opt_state, {
                 "outer_loss": info.loss_before, "grad_norm": info.grad_norm, "outer_steps": info.accepted.astype(jnp.float32),
                 "outer_trpo_kl": info.kl, "outer_trpo_fraction": info.step_fraction,
+                "outer_trpo_rejected_kl": info.rejected_by_kl.astype(jnp.float32),
+                "outer_trpo_rejected_loss": info.rejected_by_loss.astype(jnp.float32),
             }
 
         phi_start = jax.lax.stop_gradient(loss_and_phi(meta)[1]) if c.outer_kl_stop > 0 else None
