@@ -8,10 +8,10 @@ import json
 import struct as pystruct
 
 import jax
-from jax.flatten_util import ravel_pytree
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from jax.flatten_util import ravel_pytree
 
 from mjx_maml import losses
 from mjx_maml.agents.maml import MAMLConfig
