@@ -15,7 +15,7 @@
 # KL-sized inner step 0.5 with std 0.37, §11) alone and with the meta-batch of 40; and the preset on
 # ML1W:reach-v3 (examples/wide_goals.py: 1 000 training goals, ML1's test goals), seeds 0 and 1.
 # The first six ran on 2026-12-23 (§11, tenth session); the ML1W pair ran on the CPU in the eleventh
-# (§11: 66 / 84 % after one step, no better than ML1's 50 goals) and is kept to repeat it under warp.
+# (§11: 66 / 84 / 82 % after one step on 3 seeds, no better than ML1's 50 goals) and is kept to repeat it under warp.
 set -u
 train_budget=${TRAIN_BUDGET_S:-380}
 impl=${IMPL:-jax}

@@ -7,8 +7,8 @@ session): one step interpolates between the training goals. This set asks whethe
 close that gap: its training split holds `DRAWS` x 50 task vectors, Meta-World's own draws for the seeds
 `seed`, `seed + 2`, ..., `seed + DRAWS` (ML1's training goals first; `seed + 1`, the test seed, left
 out), and its test split is ML1's. It is not Meta-World's ML1 protocol (which fixes 50 training goals).
-Measured (§11, eleventh session, `--preset large`, 2 seeds): one step reaches 66 and 84 % of ML1's test
-goals, no more than with ML1's 50 training goals (76-82 %), and the goals near the box's faces stay hard.
+Measured (§11, eleventh session, `--preset large`, 3 seeds): one step reaches 66 / 84 / 82 % of ML1's
+test goals, no more than with ML1's 50 training goals (76-82 %), and the goals near the box's faces stay hard.
 
     python -m mjx_maml.train --imports examples.wide_goals --task-set ML1W:reach-v3 --preset large
     python -m mjx_maml.evaluate --run-dir RUN --variants 50 --adapt-steps 1 --no-baseline   # ML1's test goals
