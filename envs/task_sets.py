@@ -186,7 +186,8 @@ class TaskSet:
         return jax.tree.leaves(self.tasks(split))[0].shape[0] // len(self.families(split))
 
 
-def _task_batch(vecs: dict[str, np.ndarray], goal_observable: bool) -> Task:
+def task_batch(vecs: dict[str, np.ndarray], goal_observable: bool) -> Task:
+    """The family-major Task batch of {family: (K_f, 6) Meta-World rand_vecs}, in the dict's order."""
     return layout.concat_families([registry.make_tasks(name, v, goal_observable) for name, v in vecs.items()])
 
 
@@ -195,13 +196,13 @@ def ml1(name: str, seed: int = 0) -> TaskSet:
     registry.check_name(name)
     train = meta_world_rand_vecs([name], seed)
     test = meta_world_rand_vecs([name], seed + 1)
-    return TaskSet(f"ML1:{name}", (name,), (name,), _task_batch(train, False), _task_batch(test, False))
+    return TaskSet(f"ML1:{name}", (name,), (name,), task_batch(train, False), task_batch(test, False))
 
 
 def mt1(name: str, seed: int = 0) -> TaskSet:
     """MT1: one family, 50 goals, goal observable (no test split: the train tasks are reused)."""
     registry.check_name(name)
-    tasks = _task_batch(meta_world_rand_vecs([name], seed), True)
+    tasks = task_batch(meta_world_rand_vecs([name], seed), True)
     return TaskSet(f"MT1:{name}", (name,), (name,), tasks, tasks)
 
 
@@ -215,7 +216,7 @@ def _multi(
     test_vecs = meta_world_rand_vecs(test, test_seed) if test else train_vecs
     return TaskSet(
         label, tuple(train), tuple(test) or tuple(train),
-        _task_batch(train_vecs, goal_observable), _task_batch(test_vecs, goal_observable),
+        task_batch(train_vecs, goal_observable), task_batch(test_vecs, goal_observable),
     )
 
 

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from envs import layout, registry, task_sets
+from envs import task_sets
 
 DRAWS = 20  # seeds drawn for the training split: DRAWS x 50 training goals
 
@@ -28,8 +28,8 @@ def ml1_wide(name: str, seed: int = 0) -> task_sets.TaskSet:
     ml1 = task_sets.ml1(name, seed)
     seeds = [seed, *range(seed + 2, seed + DRAWS + 1)]
     train = np.concatenate([task_sets.meta_world_rand_vecs([name], s)[name] for s in seeds])
-    train_tasks = layout.concat_families([registry.make_tasks(name, train, False)])
-    return task_sets.TaskSet(f"ML1W:{name}", ml1.train_families, ml1.test_families, train_tasks, ml1.test_tasks)
+    return task_sets.TaskSet(f"ML1W:{name}", ml1.train_families, ml1.test_families,
+                             task_sets.task_batch({name: train}, False), ml1.test_tasks)
 
 
 task_sets.register_task_set("ML1W:<task>", ml1_wide)

@@ -269,8 +269,7 @@ def per_variant(curve: Curve, steps: list[int], plan: Plan) -> list[dict]:
     rows = [curve.eval_steps.index(k) for k in steps]
     success, ret = np.asarray(curve.eval_success)[rows], np.asarray(curve.eval_return)[rows]
     rand_vec = np.asarray(plan.tasks.rand_vec)
-    per_family = len(rand_vec) // len(plan.families)
-    return [{"family": plan.families[i // per_family], "rand_vec": [round(float(x), 6) for x in rand_vec[i]],
+    return [{"family": plan.families[i // plan.per_family], "rand_vec": [round(float(x), 6) for x in rand_vec[i]],
              "success": success[:, i].tolist(), "return": [round(float(x), 3) for x in ret[:, i]]}
             for i in range(len(rand_vec))]
 

@@ -184,10 +184,9 @@ def test_diagnostics_are_logged_every_iteration(tmp_path, outer_step):
             assert 0 <= line["outer_trpo_kl"] <= config.maml.outer_max_kl * (1 + 1e-5)
             assert 0 <= line["outer_trpo_fraction"] <= 1
             assert (line["outer_trpo_kl"] > 0) == (line["outer_steps"] == 1.0)
-            tried = line["outer_trpo_rejected_kl"] + line["outer_trpo_rejected_loss"] + line["outer_steps"]
-            assert tried <= config.maml.line_search_steps
+            rejected = line["outer_trpo_rejected_kl"] + line["outer_trpo_rejected_loss"]
+            assert rejected + line["outer_steps"] <= config.maml.line_search_steps  # the steps tried
             if line["outer_steps"] == 1.0:  # the accepted step is line_search_ratio ** (steps rejected before it)
-                rejected = line["outer_trpo_rejected_kl"] + line["outer_trpo_rejected_loss"]
                 assert line["outer_trpo_fraction"] == pytest.approx(config.maml.line_search_ratio ** rejected, rel=1e-5)
         else:
             assert "outer_trpo_kl" not in line
