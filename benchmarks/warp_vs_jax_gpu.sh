@@ -16,7 +16,8 @@
 #   Measured on 2026-12-23 (tenth session, RESULTS.md §7): every case ran, the stream fix held.
 # union: what the mixed case left open. ML10's union scene against its families under warp at the
 #   meta-iteration's sizes (200 envs: ML10-size, 20 per family; 2 000), mixed:ML10 as one program at
-#   524 288 envs, the trainer's default meta-iteration under both impls.
+#   524 288 envs, the trainer's default meta-iteration under both impls, and the ten-family ML10-size
+#   iteration without the per-step overflow check (what that check's ten host callbacks a step cost).
 # Compiled first, timed one after another (gpu_session.sh WARM=1).
 set -u
 out=${OUT:?OUT must name the results folder}
@@ -48,6 +49,7 @@ case "${1:-single}" in
       "python3 benchmarks/env_throughput.py --tasks mixed:ML10 --steps 50 --repeats 2 --impl warp --variants vmap --batch-sizes 524288 --out $out/mixed_ml10_warp_524k.json"
       "python3 benchmarks/meta_iteration.py --size default --repeats 2 --skip-pieces --impl warp --out $out/default_warp.json"
       "python3 benchmarks/meta_iteration.py --size default --repeats 2 --skip-pieces --impl jax --out $out/default_jax.json"
+      "MJX_MAML_WARP_OVERFLOW_CHECK=off python3 benchmarks/meta_iteration.py --size ml10 --families ML10 --repeats 1 --skip-pieces --impl warp --out $out/ml10size_ml10_warp_nocheck.json"
     ) ;;
   *) echo "unknown case '$1'; allowed: single, mixed, union" >&2; exit 2 ;;
 esac

@@ -32,11 +32,12 @@ class BraxAdapter(Env):
       name: task family, e.g. "reach-v3" (`envs.TASK_NAMES`).
       goal_observable: put the goal into the observation (MT-style; the default, since a single PPO
         policy cannot infer a hidden goal that changes every episode).
+      impl: the physics, "jax", "warp" or "auto" (`envs.make`; checked before anything is built).
     """
 
-    def __init__(self, name: str, goal_observable: bool = True) -> None:
+    def __init__(self, name: str, goal_observable: bool = True, impl: str = "jax") -> None:
         self._name = name
-        self._env = envs.make(name)
+        self._env = envs.make(name, impl=impl)
         self._goal_observable = goal_observable
 
     def reset(self, rng: jax.Array) -> State:

@@ -8,7 +8,8 @@ The .npz (`np.load(path)`) holds
 
 - the network (`mjx_maml.policy.GaussianMLP`): `kernel_<i>` (in, out) and `bias_<i>` (out,) float32 of
   each Dense layer in order (tanh after every one but the last, whose output is the action mean),
-  `log_std` (4,) (unused by a deterministic policy);
+  `log_std` (4,) (unused by a deterministic policy), and for a run with `--context-size N` (CAVIA)
+  `context` (N,), appended to the (standardised) observation before the first layer;
 - the observation standardisation (`mjx_maml.normalization`): `obs_mean`, `obs_var` (39,) and
   `obs_count` (); with count > 0 the network sees clip((obs - mean) / sqrt(var + variance_floor),
   -clip, clip), with `variance_floor` and `clip` stored beside them; with count 0, raw observations;
@@ -107,19 +108,19 @@ class ExportConfig:
 
 
 def _array_name(path) -> str:
-    """The export's name of one GaussianMLP param: `log_std`, or `kernel_<i>` / `bias_<i>` of Dense_<i>."""
+    """The export's name of one GaussianMLP param: `log_std`, `context`, or `kernel_<i>` / `bias_<i>` of Dense_<i>."""
     keys = [str(getattr(k, "key", k)) for k in path]
-    if keys == ["params", "log_std"]:
-        return "log_std"
+    if keys in (["params", "log_std"], ["params", "context"]):
+        return keys[1]
     if len(keys) == 3 and keys[0] == "params" and keys[1].startswith("Dense_") and keys[2] in ("kernel", "bias"):
         return f"{keys[2]}_{int(keys[1].split('_')[1])}"
     raise ValueError(f"the policy's params hold {'/'.join(keys)}, which the export format does not name "
-                     "(it holds a GaussianMLP: Dense_<i> kernel and bias, log_std)")
+                     "(it holds a GaussianMLP: Dense_<i> kernel and bias, log_std, context)")
 
 
 def named_params(params) -> dict:
-    """The GaussianMLP's flax params as a flat dict `kernel_<i>`, `bias_<i>` (Dense layers in order)
-    and `log_std`, leaves unchanged (works on traced arrays)."""
+    """The GaussianMLP's flax params as a flat dict `kernel_<i>`, `bias_<i>` (Dense layers in order),
+    `log_std` and (CAVIA) `context`, leaves unchanged (works on traced arrays)."""
     import jax
 
     return {_array_name(path): leaf for path, leaf in jax.tree_util.tree_flatten_with_path(params)[0]}
@@ -163,7 +164,8 @@ def adaptation_function(adapter, episodes: int, horizon: int) -> bytes:
         new, _ = adapter.update(params, adapter.init_opt_state(params), traj, adapter.advantage_fn(obs, reward))
         return named_params(new)
 
-    obs_size, action_size = network["kernel_0"].shape[0], network["log_std"].shape[0]
+    obs_size = network["kernel_0"].shape[0] - (network["context"].shape[0] if "context" in network else 0)
+    action_size = network["log_std"].shape[0]
     specs = (
         {k: jax.ShapeDtypeStruct(v.shape, jnp.float32) for k, v in network.items()},
         jax.ShapeDtypeStruct((episodes, horizon, obs_size), jnp.float32),
@@ -184,6 +186,8 @@ def numpy_policy(arrays):
         x = np.asarray(obs, np.float64)
         if float(arrays["obs_count"]) > 0:
             x = np.clip((x - arrays["obs_mean"]) / np.sqrt(arrays["obs_var"].astype(np.float64) + var_floor), -clip, clip)
+        if "context" in arrays:
+            x = np.concatenate([x, np.broadcast_to(arrays["context"], x.shape[:-1] + arrays["context"].shape)], axis=-1)
         for i in range(n_layers):
             x = x @ arrays[f"kernel_{i}"].astype(np.float64) + arrays[f"bias_{i}"]
             x = np.tanh(x) if i < n_layers - 1 else x

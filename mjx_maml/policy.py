@@ -29,16 +29,22 @@ class GaussianMLP(nn.Module):
       output_init_scale: std of the mean head's initial weights relative to flax's default (LeCun
         normal, i.e. variance scaling 1 over fan-in); 1.0 is flax's default, small values start the
         action mean near 0 everywhere.
+      context_size: CAVIA's context: a parameter `context` (context_size,), initialised at 0, fed to the
+        first layer beside the observation (0: none).
     """
 
     action_size: int
     hidden_sizes: Sequence[int] = (100, 100)
     init_log_std: float = 0.0
     output_init_scale: float = 1.0
+    context_size: int = 0
 
     @nn.compact
     def __call__(self, obs: jax.Array) -> tuple[jax.Array, jax.Array]:
         x = obs
+        if self.context_size:
+            context = self.param("context", nn.initializers.zeros, (self.context_size,))
+            x = jnp.concatenate([x, jnp.broadcast_to(context, x.shape[:-1] + context.shape)], axis=-1)
         for width in self.hidden_sizes:
             x = jnp.tanh(nn.Dense(width)(x))
         head_init = nn.initializers.variance_scaling(self.output_init_scale**2, "fan_in", "truncated_normal")
@@ -82,6 +88,7 @@ class PolicySettings(Protocol):
     hidden_sizes: tuple[int, ...]
     init_log_std: float
     output_init_scale: float
+    context_size: int
 
 
 @struct.dataclass
@@ -125,7 +132,8 @@ class Policy:
 
 
 def make_policy(config: PolicySettings, observation_size: int, action_size: int) -> Policy:
-    """The policy of an algorithm config (`hidden_sizes`, `init_log_std`, `output_init_scale`) for an
-    env's sizes, on raw observations (bind statistics with `Policy.with_obs_stats`)."""
-    module = GaussianMLP(action_size, tuple(config.hidden_sizes), config.init_log_std, config.output_init_scale)
+    """The policy of an algorithm config (`hidden_sizes`, `init_log_std`, `output_init_scale`,
+    `context_size`) for an env's sizes, on raw observations (bind statistics with `Policy.with_obs_stats`)."""
+    module = GaussianMLP(action_size, tuple(config.hidden_sizes), config.init_log_std, config.output_init_scale,
+                         config.context_size)
     return Policy(module, observation_size)

@@ -49,11 +49,13 @@ def numpy_policy(arrays):
     layers = [(arrays[f"kernel_{i}"].astype(np.float64), arrays[f"bias_{i}"].astype(np.float64)) for i in range(n_layers)]
     mean, scale = arrays["obs_mean"].astype(np.float64), 1.0 / np.sqrt(arrays["obs_var"].astype(np.float64) + var_floor)
     standardise = float(arrays["obs_count"]) > 0
+    context = arrays["context"].astype(np.float64) if "context" in arrays else np.zeros(0)  # CAVIA's (--context-size)
 
     def act(obs):
         x = np.asarray(obs, np.float64)
         if standardise:
             x = np.clip((x - mean) * scale, -clip, clip)
+        x = np.concatenate([x, np.broadcast_to(context, x.shape[:-1] + context.shape)], axis=-1)
         for i, (kernel, bias) in enumerate(layers):
             x = x @ kernel + bias
             x = np.tanh(x) if i < n_layers - 1 else x
@@ -93,8 +95,8 @@ def load_adaptation(arrays):
 
 
 def network_of(arrays) -> dict:
-    """The export's network arrays (the `adapt_fn`'s params): kernel_<i>, bias_<i>, log_std."""
-    return {k: arrays[k] for k in arrays if k.startswith(("kernel_", "bias_")) or k == "log_std"}
+    """The export's network arrays (the `adapt_fn`'s params): kernel_<i>, bias_<i>, log_std (and context)."""
+    return {k: arrays[k] for k in arrays if k.startswith(("kernel_", "bias_")) or k in ("log_std", "context")}
 
 
 def play(env, reset, act, horizon: int):

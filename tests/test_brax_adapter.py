@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import functools
+import importlib.util
+import json
+import sys
+from pathlib import Path
 
 import jax
 import jax.numpy as jnp
@@ -45,3 +49,49 @@ def test_brax_ppo_trains_reach():
     assert metrics_seen and "eval/episode_reward" in metrics
     assert all(np.isfinite(float(v)) for v in metrics.values() if np.ndim(v) == 0)
     assert all(np.all(np.isfinite(x)) for x in jax.tree.leaves(params))
+
+
+def test_adapter_refuses_an_unknown_impl_before_building():
+    with pytest.raises(ValueError, match="impl must be one of 'jax', 'warp', 'auto'; got 'gpu'"):
+        BraxAdapter("reach-v3", impl="gpu")
+
+
+def _brax_ppo_script():
+    path = Path(__file__).parents[1] / "benchmarks" / "brax_ppo.py"
+    spec = importlib.util.spec_from_file_location("brax_ppo", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.path.insert(0, str(path.parent))  # the script imports benchmarks/common.py as `common`
+    try:
+        spec.loader.exec_module(module)
+    finally:
+        sys.path.remove(str(path.parent))
+    return module
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--tasks", "reach-v9"], "reach-v9"),
+    (["--evals", "1"], "--evals must be >= 2; got 1"),
+    (["--num-envs", "3"], "--num-envs must divide --batch-size x --num-minibatches (512 x 32); got 3"),
+    (["--reward-scaling", "0"], "--reward-scaling must be > 0; got 0.0"),
+    (["--impl", "gpu"], "got 'gpu'"),
+])
+def test_brax_ppo_benchmark_refuses_bad_options_before_training(argv, message, tmp_path):
+    """benchmarks/brax_ppo.py (issue 18's Brax-PPO rows) checks every option before building anything."""
+    script = _brax_ppo_script()
+    with pytest.raises((SystemExit, ValueError), match=message.replace("(", r"\(").replace(")", r"\)")):
+        script.main([*argv, "--out", str(tmp_path / "ppo.json")])
+    assert not (tmp_path / "ppo.json").exists()
+
+
+@pytest.mark.slow
+def test_brax_ppo_benchmark_records_every_eval_point(tmp_path):
+    """A tiny run end to end: each eval point (before training and after it) is in the JSON with its
+    env steps and a success rate in [0, 1]."""
+    script = _brax_ppo_script()
+    out = tmp_path / "ppo.json"
+    script.main(["--tasks", "reach-v3", "--num-timesteps", "400", "--evals", "2", "--eval-variants", "2", "--num-envs", "4",
+                 "--batch-size", "4", "--num-minibatches", "2", "--unroll-length", "5", "--impl", "jax", "--out", str(out)])
+    (family,) = json.loads(out.read_text())["families"]
+    steps = [p["env_steps"] for p in family["points"]]
+    assert family["family"] == "reach-v3" and steps[0] == 0 and steps[-1] >= 400 and len(steps) == 2
+    assert all(0.0 <= p["success"] <= 1.0 for p in family["points"]) and family["train_s"] > 0

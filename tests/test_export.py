@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from mjx_maml import export, runs, train
+from mjx_maml.policy import GaussianMLP, Policy
 from tests import pointmass  # noqa: F401  (registers test:pointmass2)
 from tests.test_evaluate import RUN_ARGS
 from tests.test_faults import REPO
@@ -193,3 +194,21 @@ def test_the_scorer_refuses_bad_input_before_meta_world_starts(exported, tmp_pat
     assert "holds no adapt_fn" in capsys.readouterr().err
     assert module.main([str(old), "--adapt-steps", "-1"]) == 2
     assert "--adapt-steps must be >= 0" in capsys.readouterr().err
+
+
+def test_a_cavia_policys_context_is_exported_and_used_by_both_forward_passes():
+    """`--context-size` runs: the `context` parameter travels in the export, and the export's and the
+    scorer's NumPy policies append it to the observation as the network does."""
+    policy = Policy(GaussianMLP(4, (8,), context_size=3), 39)
+    params = policy.init(jax.random.PRNGKey(0))
+    params = jax.tree_util.tree_map_with_path(
+        lambda path, x: jnp.array([0.5, -1.0, 2.0]) if str(getattr(path[-1], "key", "")) == "context" else x, params)
+    arrays = {**export.network_arrays(params), "obs_mean": np.zeros(39, np.float32), "obs_var": np.ones(39, np.float32),
+              "obs_count": np.float32(0), "variance_floor": np.float32(1e-8), "clip": np.float32(10)}
+    assert arrays["context"].tolist() == [0.5, -1.0, 2.0] and arrays["kernel_0"].shape == (42, 8)
+    obs = np.asarray(jax.random.normal(jax.random.PRNGKey(1), (5, 39)))
+    mean = np.asarray(policy.apply(params, jnp.asarray(obs))[0])
+    np.testing.assert_allclose(export.numpy_policy(arrays)(obs), mean, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(np.stack([scorer().numpy_policy(arrays)(o) for o in obs]), mean, rtol=1e-5, atol=1e-6)
+    restored = export.params_from_named(params, export.named_params(params))
+    assert jax.tree.all(jax.tree.map(lambda a, b: bool(jnp.all(a == b)), restored, params))

@@ -229,3 +229,40 @@ def test_meta_gradient_reaches_learned_inner_step_sizes():
             direction = jax.tree.map(lambda d: 1e-3 * d, direction)
             analytic, numeric = float(dot(grad, direction)), float(directional_fd(loss, lrs0, direction))
             assert abs(analytic - numeric) <= 1e-3 * abs(numeric) + 1e-12, (analytic, numeric)
+
+
+def test_cavia_context_is_all_the_inner_step_moves_and_the_meta_gradient_matches_finite_differences():
+    """`context_size` (CAVIA): phi differs from theta in the context only, the context starts at 0,
+    and the meta-gradient through the context-only step matches finite differences."""
+    with jax.enable_x64(True):
+        task_set = envs.task_sets.get("test:pointmass", 0)
+        env = task_set.make_env(task_set.train_families, 4)
+        learner = MAMLLearner(dataclasses.replace(CONFIG, context_size=3, inner_lr=1.0), env, task_set)
+        theta = cast(jnp.float64)(learner.init(jax.random.PRNGKey(3)).params)
+        assert theta["params"]["context"].shape == (3,) and not np.any(np.asarray(theta["params"]["context"]))
+        tasks = task_set.sample(jax.random.PRNGKey(4), "train", 2)
+        env_tasks = layout.repeat_episodes(tasks, 2)
+        per_task = jax.tree.map(lambda x: jnp.broadcast_to(x, (2,) + x.shape).astype(jnp.float32), theta)
+        pre = cast(jnp.float64)(rollout(env, learner.policy.apply, per_task, env_tasks, jax.random.split(jax.random.PRNGKey(5), 2), 6))
+        adv = jax.vmap(advantages.task_advantages, in_axes=(0, 0, None, None, None))(pre.obs, pre.reward, 0.99, 1.0, "linear")
+        inner, inner_adv = jax.tree.map(lambda x: x[None], (pre, adv))
+        phi = learner.adapt(theta, inner, inner_adv)
+        moved = {"/".join(str(getattr(k, "key", k)) for k in path): float(jnp.abs(p - t[None]).max())
+                 for (path, p), t in zip(jax.tree_util.tree_flatten_with_path(phi)[0], jax.tree.leaves(theta))}
+        assert moved.pop("params/context") > 1e-4 and all(v == 0.0 for v in moved.values()), moved
+        post, post_adv = pre, adv  # any fixed data will do for the derivative check
+        loss = jax.jit(lambda t: learner.meta_loss(t, inner, inner_adv, post, post_adv))
+        grad = jax.jit(jax.grad(loss))(theta)
+        for direction in random_directions(theta, 3, seed=4):
+            analytic, numeric = float(dot(grad, direction)), float(directional_fd(loss, theta, direction))
+            assert abs(analytic - numeric) <= 1e-3 * abs(numeric) + 1e-10, (analytic, numeric)
+
+
+@pytest.mark.parametrize("changes, message", [
+    ({"context_size": -1}, "context_size must be an integer >= 0 (0: adapt every parameter); got -1"),
+    ({"context_size": 4, "inner_step": "kl"}, "context_size 4 (the inner step adapts the context only) needs inner_step 'sgd'"),
+    ({"context_size": 4, "learn_inner_lr": True}, "without learn_inner_lr; got inner_step 'sgd', learn_inner_lr True"),
+])
+def test_context_size_is_validated(changes, message):
+    with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        dataclasses.replace(CONFIG, **changes)

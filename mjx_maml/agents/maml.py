@@ -58,8 +58,8 @@ class TrainState:
 
     Attributes:
       params: theta, the policy's flax variables.
-      inner_lrs: per-parameter inner step sizes like `params` (meta-learned with `learn_inner_lr`,
-        else constant at `inner_lr`).
+      inner_lrs: per-parameter inner step sizes like `params` (meta-learned with `learn_inner_lr`;
+        with `context_size`, `inner_lr` on the context and 0 elsewhere; else constant at `inner_lr`).
       opt_state: the outer Adam state (of (params, inner_lrs) with `learn_inner_lr`, else of params;
         unused, though kept, under the TRPO outer step).
       obs_stats: the observation statistics the next iteration uses (`normalize_obs`).
@@ -137,12 +137,24 @@ class MAMLLearner:
 
         if c.inner_step == "kl":
             return make_kl_update(policy, objective, c.ppo_epochs, c.inner_kl_target), lambda params: ()
-        optimizer = per_parameter_sgd(inner_lrs) if c.learn_inner_lr else optax.sgd(c.inner_lr)
+        optimizer = per_parameter_sgd(inner_lrs) if self.per_parameter_steps else optax.sgd(c.inner_lr)
         return make_update(policy, optimizer, objective, c.ppo_epochs), optimizer.init
 
+    @property
+    def per_parameter_steps(self) -> bool:
+        """Whether the inner step uses `inner_lrs` (Meta-SGD's learned ones, or CAVIA's: the context only)."""
+        return self.config.learn_inner_lr or self.config.context_size > 0
+
     def initial_inner_lrs(self, params: Any) -> Any:
-        """Per-parameter inner step sizes, all `inner_lr` (Meta-SGD's starting point)."""
-        return jax.tree.map(lambda x: jnp.full_like(x, self.config.inner_lr), params)
+        """Per-parameter inner step sizes: `inner_lr` everywhere (Meta-SGD's starting point), or with
+        `context_size` `inner_lr` on the context and 0 elsewhere (CAVIA adapts the context alone)."""
+        lr = self.config.inner_lr
+
+        def step_size(path, x):
+            adapted = not self.config.context_size or str(getattr(path[-1], "key", path[-1])) == "context"
+            return jnp.full_like(x, lr if adapted else 0.0)
+
+        return jax.tree_util.tree_map_with_path(step_size, params)
 
     def _init(self, rng: jax.Array) -> TrainState:
         """Fresh theta, step sizes, Adam state and statistics; the rest of `rng` is the running key."""
@@ -190,10 +202,11 @@ class MAMLLearner:
         Args:
           theta: the meta-params (no task axis).
           inner: Trajectory (K, N, E, T, ...): the data step k was fitted on; inner_adv (K, N, E, T).
-          inner_lrs: Meta-SGD's step sizes (`learn_inner_lr`; default: `inner_lr` everywhere);
+          inner_lrs: the per-parameter step sizes (`learn_inner_lr` or `context_size`; default:
+            `initial_inner_lrs`);
             obs_stats: the frozen statistics (`normalize_obs`).
         """
-        if inner_lrs is None and self.config.learn_inner_lr:
+        if inner_lrs is None and self.per_parameter_steps:
             inner_lrs = self.initial_inner_lrs(theta)
         update, init_opt = self.inner_update(self.acting_policy(obs_stats), inner_lrs)
 
@@ -366,10 +379,16 @@ class MAMLLearner:
             info,
             inner_kl_max=jax.lax.pmax(diag["inner_kl"].max(), BATCH_AXIS),
             policy_std=jnp.exp(params["params"]["log_std"]).mean(),
-            inner_lr=jnp.mean(jnp.concatenate([x.reshape(-1) for x in jax.tree.leaves(inner_lrs)])),
+            inner_lr=self._mean_step_size(inner_lrs),
         )
         new_state = state.replace(params=new_params, inner_lrs=new_lrs, opt_state=opt_state, obs_stats=new_stats)
         return new_state, metrics
+
+    @staticmethod
+    def _mean_step_size(inner_lrs: Any) -> jax.Array:
+        """The mean inner step size over the adapted entries (CAVIA's zeros on theta left out)."""
+        flat = jnp.concatenate([x.reshape(-1) for x in jax.tree.leaves(inner_lrs)])
+        return flat.sum() / jnp.maximum(jnp.count_nonzero(flat), 1)
 
     def _meta_iteration(self, train_state: TrainState, rng: jax.Array):
         replicated, split = PartitionSpec(), PartitionSpec(BATCH_AXIS)

@@ -35,6 +35,10 @@ class MAMLConfig:
 
     Policy (`mjx_maml.policy`):
       hidden_sizes: widths of the policy's tanh hidden layers.
+      context_size: CAVIA's context parameters (Zintgraf et al. 2019): with N > 0 the policy takes N
+        extra inputs, a parameter vector initialised at 0, and the inner step adapts only them (SGD at
+        `inner_lr`); every other parameter is learned by the outer step alone. 0: the inner step
+        adapts every parameter (MAML).
       init_log_std: initial log of the policy's action std.
       output_init_scale: scale of the mean head's initial weights relative to flax's default
         (LeCun normal); small values start the action mean near 0 (1.0: flax's default).
@@ -88,6 +92,7 @@ class MAMLConfig:
     episodes_per_task: int = 10
     horizon: int = 500
     hidden_sizes: tuple[int, ...] = (100, 100)
+    context_size: int = 0
     init_log_std: float = -0.7
     output_init_scale: float = 0.01
     normalize_obs: bool = True
@@ -123,6 +128,8 @@ class MAMLConfig:
                 raise ValueError(f"{name} must be a positive integer; got {value!r}")
         if not self.hidden_sizes or any(not isinstance(w, int) or w <= 0 for w in self.hidden_sizes):
             raise ValueError(f"hidden_sizes must be a non-empty tuple of positive integers; got {self.hidden_sizes!r}")
+        if not isinstance(self.context_size, int) or isinstance(self.context_size, bool) or self.context_size < 0:
+            raise ValueError(f"context_size must be an integer >= 0 (0: adapt every parameter); got {self.context_size!r}")
         check_finite_fields(self)
         for name in ("inner_lr", "outer_lr", "clip", "output_init_scale", "inner_kl_target", "outer_max_kl", "baseline_ridge"):
             if not getattr(self, name) > 0:
@@ -143,6 +150,9 @@ class MAMLConfig:
             raise ValueError(f"baseline_holdout needs episodes_per_task >= 2 (fits on the other episodes); got {self.episodes_per_task}")
         if self.inner_step == "kl" and self.learn_inner_lr:
             raise ValueError("inner_step 'kl' sets the step size itself; it cannot be combined with learn_inner_lr")
+        if self.context_size and (self.inner_step != "sgd" or self.learn_inner_lr):
+            raise ValueError(f"context_size {self.context_size} (the inner step adapts the context only) needs inner_step "
+                             f"'sgd' without learn_inner_lr; got inner_step {self.inner_step!r}, learn_inner_lr {self.learn_inner_lr}")
 
     def envs_per_family(self, n_devices: int) -> int:
         """Envs of each family in one device's batch env: its tasks per family times their episodes.

@@ -1,0 +1,166 @@
+"""Brax's own PPO on our task families: which ones single-task PPO learns here, after how many env steps.
+
+A learning check with a trusted peer trainer (GitHub issue 18 item 4), and a strong "PPO from scratch"
+row for Table II. For each family, `brax.training.agents.ppo.train` trains
+`mjx_maml.brax_adapter.BraxAdapter(family, goal_observable=True, impl=...)` (a fresh task variant every
+episode, the goal in the observation) with MuJoCo Playground's manipulation PPO settings (its
+PandaPickCube config, `mujoco_playground/config/manipulation_params.py`): 2 048 envs, batch 512 x 32
+minibatches x unroll 10 (163 840 env steps per training step), 8 updates per batch, discount 0.97,
+learning rate 1e-3, entropy cost 0.02, policy 4 x 32, value 5 x 256, observation normalisation.
+Episodes are Meta-World's 500 steps and the reward is scaled by `--reward-scaling` (0.1: Meta-World's
+per-step reward is in [0, 10], Playground's manipulation rewards are O(1)).
+
+At each of `--evals` points (brax's `num_evals`: before training, then after every
+`num_timesteps / (evals - 1)` env steps, rounded up to whole training steps) the deterministic policy
+(the mean action) runs one 500-step episode on each of `--eval-variants` task variants, the same
+variants at every point (drawn with `--eval-seed`, independent of training); success is Meta-World's:
+the episode succeeded at some step. Written to `--out` (JSON): per family, every point's env steps,
+success rate, mean return and wall-clock since the start; the config; the machine.
+
+  python benchmarks/brax_ppo.py --tasks reach-v3 --num-timesteps 2000000 --evals 3 --out /tmp/ppo.json
+  # issue 18's rows, one family per process (one GPU: run them side by side, gpu_session.sh JOBS=4):
+  python benchmarks/brax_ppo.py --tasks push-v3 --num-timesteps 50000000 --evals 6 --impl warp --out OUT/ppo_push.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import json
+import sys
+import time
+from pathlib import Path
+
+import common
+import jax
+import jax.numpy as jnp
+from brax.training.agents.ppo import networks as ppo_networks
+from brax.training.agents.ppo import train as ppo
+
+import envs
+from mjx_maml.brax_adapter import BraxAdapter
+
+EPISODE_LENGTH = 500  # Meta-World's max_path_length
+# MuJoCo Playground's PandaPickCube PPO config (manipulation_params.brax_ppo_config), all but the episode
+# length, the step budget, the number of evals and the reward scale, which are this script's options.
+PLAYGROUND_PPO = {
+    "num_envs": 2048, "batch_size": 512, "num_minibatches": 32, "unroll_length": 10, "num_updates_per_batch": 8,
+    "discounting": 0.97, "learning_rate": 1e-3, "entropy_cost": 2e-2, "normalize_observations": True, "action_repeat": 1,
+}
+SIZES = ("num_envs", "batch_size", "num_minibatches", "unroll_length")  # options (defaults: PLAYGROUND_PPO)
+PLAYGROUND_NETWORKS = {"policy_hidden_layer_sizes": (32, 32, 32, 32), "value_hidden_layer_sizes": (256,) * 5}
+
+
+def _check(args: argparse.Namespace) -> None:
+    """Every option checked before anything is built or compiled; errors name the value and what is allowed."""
+    for name in args.tasks:
+        envs.registry.check_name(name)
+    envs.impls.check(args.impl)
+    for option, low in (("num_timesteps", 1), ("evals", 2), ("eval_variants", 1), *((key, 1) for key in SIZES)):
+        if getattr(args, option) < low:
+            raise SystemExit(f"--{option.replace('_', '-')} must be >= {low}; got {getattr(args, option)}")
+    if args.reward_scaling <= 0:
+        raise SystemExit(f"--reward-scaling must be > 0; got {args.reward_scaling}")
+    if (args.batch_size * args.num_minibatches) % args.num_envs:  # brax's ppo.train asserts it, after building
+        raise SystemExit(f"--num-envs must divide --batch-size x --num-minibatches ({args.batch_size} x "
+                         f"{args.num_minibatches}); got {args.num_envs}")
+
+
+def success_evaluator(name: str, impl: str, n_variants: int, seed: int):
+    """`evaluate(make_policy, params) -> (success rate, mean return)` of the deterministic policy.
+
+    One `EPISODE_LENGTH`-step episode on each of `n_variants` fixed goal-observable variants of `name`
+    (`envs.sample_tasks` with `seed`), stepped in one jitted `lax.scan` over a `vmap` of the envs.
+    Success: `info["success"]` at some step; return: the sum of the unscaled rewards.
+    """
+    env = envs.make(name, impl=impl)
+    tasks = envs.sample_tasks(jax.random.PRNGKey(seed), name, n_variants, goal_observable=True)
+    reset_keys = jax.random.split(jax.random.PRNGKey(seed + 1), n_variants)
+    compiled = {}
+
+    def evaluate(make_policy, params) -> tuple[float, float]:
+        if "rollout" not in compiled:  # brax hands the same make_policy at every point: compile once
+
+            @jax.jit
+            def rollout(params):
+                policy = make_policy(params, deterministic=True)
+                state = jax.vmap(env.reset)(reset_keys, tasks)
+
+                def step(state, _):
+                    action, _ = policy(state.obs, jax.random.PRNGKey(0))
+                    state = jax.vmap(env.step)(state, action)
+                    return state, (state.info["success"], state.reward)
+
+                _, (success, reward) = jax.lax.scan(step, state, None, length=EPISODE_LENGTH)
+                return jnp.mean(jnp.max(success, axis=0) > 0), jnp.mean(jnp.sum(reward, axis=0))
+
+            compiled["rollout"] = rollout
+        rate, ret = compiled["rollout"](params)
+        return float(rate), float(ret)
+
+    return evaluate
+
+
+def train_family(name: str, args: argparse.Namespace, record: dict, save) -> None:
+    """Brax PPO on one family; its eval points (env steps, success, return, wall-clock) go into
+    `record["points"]`, and `save()` runs after each (a run cut off by its time limit keeps them)."""
+    evaluate = success_evaluator(name, args.impl, args.eval_variants, args.eval_seed)
+    points = record.setdefault("points", [])
+    start = time.perf_counter()
+
+    def at_eval_point(current_step, make_policy, params):
+        rate, ret = evaluate(make_policy, params)
+        points.append({"env_steps": int(current_step), "success": rate, "return": ret,
+                       "wall_s": round(time.perf_counter() - start, 1)})
+        print(f"{name}: {current_step:>11,d} env steps  success {rate:6.1%}  return {ret:8.1f}  "
+              f"({points[-1]['wall_s']:.0f} s)", flush=True)
+        save()
+
+    network_factory = functools.partial(ppo_networks.make_ppo_networks, **PLAYGROUND_NETWORKS)
+    settings = {**PLAYGROUND_PPO, **{key: getattr(args, key) for key in SIZES}}
+    ppo.train(
+        environment=BraxAdapter(name, goal_observable=True, impl=args.impl), num_timesteps=args.num_timesteps,
+        episode_length=EPISODE_LENGTH, num_evals=args.evals, reward_scaling=args.reward_scaling, seed=args.seed,
+        network_factory=network_factory, run_evals=False, policy_params_fn=at_eval_point, **settings,
+    )
+    record["train_s"] = round(time.perf_counter() - start, 1)
+    save()
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--tasks", nargs="+", default=["push-v3", "sweep-into-v3", "handle-pull-v3", "drawer-close-v3"])
+    p.add_argument("--num-timesteps", type=int, default=50_000_000, help="env steps per family")
+    p.add_argument("--evals", type=int, default=6, help="eval points, the first before training (brax's num_evals)")
+    p.add_argument("--eval-variants", type=int, default=50, help="fixed task variants each eval point runs")
+    p.add_argument("--eval-seed", type=int, default=1000)
+    for key in SIZES:
+        p.add_argument(f"--{key.replace('_', '-')}", type=int, default=PLAYGROUND_PPO[key])
+    p.add_argument("--reward-scaling", type=float, default=0.1)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--impl", default="auto", help="physics: jax, warp or auto (warp on a GPU with warp-lang)")
+    p.add_argument("--out", type=Path, help="JSON results file")
+    args = p.parse_args(argv)
+    _check(args)
+    envs.runtime.install_brax_compat()
+    results = {
+        "machine": common.machine_info(), "impl": envs.impls.resolve(args.impl), "command": " ".join(sys.argv),
+        "episode_length": EPISODE_LENGTH, "ppo": {**PLAYGROUND_PPO, **{key: getattr(args, key) for key in SIZES},
+                                                  "reward_scaling": args.reward_scaling, **PLAYGROUND_NETWORKS},
+        "eval_variants": args.eval_variants, "eval_seed": args.eval_seed, "seed": args.seed, "families": [],
+    }
+
+    def save() -> None:
+        if args.out:
+            args.out.parent.mkdir(parents=True, exist_ok=True)
+            args.out.write_text(json.dumps(results, indent=1))
+
+    for name in args.tasks:
+        results["families"].append({"family": name})
+        train_family(name, args, results["families"][-1], save)
+    for fam in results["families"]:
+        print(fam["family"], " ".join(f"{p['env_steps'] / 1e6:.1f}M:{p['success']:.0%}" for p in fam["points"]))
+
+
+if __name__ == "__main__":
+    main()
