@@ -3,10 +3,7 @@
 from __future__ import annotations
 
 import functools
-import importlib.util
 import json
-import sys
-from pathlib import Path
 
 import jax
 import jax.numpy as jnp
@@ -16,6 +13,7 @@ from brax.envs.wrappers import training as brax_training
 
 from envs.runtime import install_brax_compat
 from mjx_maml.brax_adapter import BraxAdapter
+from tests.scripts import load_script
 
 
 def test_reset_and_step_shapes_under_brax_training_wrappers():
@@ -56,18 +54,6 @@ def test_adapter_refuses_an_unknown_impl_before_building():
         BraxAdapter("reach-v3", impl="gpu")
 
 
-def _brax_ppo_script():
-    path = Path(__file__).parents[1] / "benchmarks" / "brax_ppo.py"
-    spec = importlib.util.spec_from_file_location("brax_ppo", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.path.insert(0, str(path.parent))  # the script imports benchmarks/common.py as `common`
-    try:
-        spec.loader.exec_module(module)
-    finally:
-        sys.path.remove(str(path.parent))
-    return module
-
-
 @pytest.mark.parametrize("argv, message", [
     (["--tasks", "reach-v9"], "reach-v9"),
     (["--evals", "1"], "--evals must be >= 2; got 1"),
@@ -77,7 +63,7 @@ def _brax_ppo_script():
 ])
 def test_brax_ppo_benchmark_refuses_bad_options_before_training(argv, message, tmp_path):
     """benchmarks/brax_ppo.py (issue 18's Brax-PPO rows) checks every option before building anything."""
-    script = _brax_ppo_script()
+    script = load_script("benchmarks/brax_ppo.py")
     with pytest.raises((SystemExit, ValueError), match=message.replace("(", r"\(").replace(")", r"\)")):
         script.main([*argv, "--out", str(tmp_path / "ppo.json")])
     assert not (tmp_path / "ppo.json").exists()
@@ -87,7 +73,7 @@ def test_brax_ppo_benchmark_refuses_bad_options_before_training(argv, message, t
 def test_brax_ppo_benchmark_records_every_eval_point(tmp_path):
     """A tiny run end to end: each eval point (before training and after it) is in the JSON with its
     env steps and a success rate in [0, 1]."""
-    script = _brax_ppo_script()
+    script = load_script("benchmarks/brax_ppo.py")
     out = tmp_path / "ppo.json"
     script.main(["--tasks", "reach-v3", "--num-timesteps", "400", "--evals", "2", "--eval-variants", "2", "--num-envs", "4",
                  "--batch-size", "4", "--num-minibatches", "2", "--unroll-length", "5", "--impl", "jax", "--out", str(out)])

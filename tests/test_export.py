@@ -3,7 +3,6 @@ scripts/score_in_metaworld.py, on a tiny point-mass run with observation standar
 
 from __future__ import annotations
 
-import importlib.util
 import json
 
 import jax
@@ -14,8 +13,8 @@ import pytest
 from mjx_maml import export, runs, train
 from mjx_maml.policy import GaussianMLP, Policy
 from tests import pointmass  # noqa: F401  (registers test:pointmass2)
+from tests.scripts import load_script
 from tests.test_evaluate import RUN_ARGS
-from tests.test_faults import REPO
 
 GOALS, HORIZON, ADAPT_STEPS, EPISODES = 3, 12, 2, 2
 
@@ -35,10 +34,7 @@ def exported(run_dir):
 
 
 def scorer():
-    spec = importlib.util.spec_from_file_location("score_in_metaworld", REPO / "scripts" / "score_in_metaworld.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("scripts/score_in_metaworld.py")
 
 
 def test_export_holds_the_network_statistics_goals_and_meta(run_dir, exported):

@@ -175,13 +175,10 @@ def test_presets_pick_the_algorithm_settings_and_later_options_override_them():
 def test_the_ablations_all_arm_is_the_default_config():
     """benchmarks/maml_ablation.py's "all" arm (every change on top of --preset paper, at the default
     run size) trains exactly what `python -m mjx_maml.train` trains."""
-    import importlib.util
-
     from mjx_maml.train import parse_args
+    from tests.scripts import load_script
 
-    spec = importlib.util.spec_from_file_location("maml_ablation", Path(__file__).parents[1] / "benchmarks" / "maml_ablation.py")
-    ablation = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(ablation)
+    ablation = load_script("benchmarks/maml_ablation.py")
     assert parse_args(["--preset", "paper", *ablation.SIZE, *ablation.ARMS["all"]]).maml == TrainConfig().maml
     assert parse_args(["--preset", "paper", *ablation.SIZE]).maml != TrainConfig().maml
 
