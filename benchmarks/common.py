@@ -60,11 +60,12 @@ class SteppingProgram:
     vmap), one with several steps them one after another with `lax.map` (chunking). Env `i` of the
     global batch (blocks in order, family-major inside a block) uses action stream `i % 16` and the
     ML1 train task `j % 50` of its family (j its index inside its family's group). `impl`: the
-    envs' physics ("jax", "warp" or "auto"; envs/impls.py).
+    envs' physics ("jax", "warp" or "auto"; envs/impls.py); `mixed_step`: "per-family" (a block is a
+    `VectorEnv`) or "union" (an `envs.union.UnionVectorEnv`: one physics call per union scene).
     """
 
     def __init__(self, families: tuple[str, ...], batch_size: int, steps: int, n_devices: int = 1, chunk: int = 0,
-                 impl: str = "jax"):
+                 impl: str = "jax", mixed_step: str = "per-family"):
         n_fam = len(families)
         local = batch_size // n_devices
         block = chunk or local
@@ -77,7 +78,12 @@ class SteppingProgram:
         self.n_devices, self.block = n_devices, block
         self.n_blocks = batch_size // block
         self.blocks_per_device = self.n_blocks // n_devices
-        self.env = envs.VectorEnv(families, block // n_fam, impl=impl)
+        if mixed_step == "union":
+            from envs.union import UnionVectorEnv
+
+            self.env = UnionVectorEnv(families, block // n_fam, impl=impl)
+        else:
+            self.env = envs.VectorEnv(families, block // n_fam, impl=impl)
         self.mesh = Mesh(np.array(jax.devices()[:n_devices]), ("batch",))
 
     # Inputs --------------------------------------------------------------------------------------

@@ -17,6 +17,8 @@ subprocess (so peak memory is per measurement and a hang is killed after `--time
            by side (~10 s of serial host work per family otherwise: mixed:MT50 would not fit one
            10-minute device call) and then time their programs one after another
            (`common.TimingTurn`), so the timed device work is the same; the row sums their times.
+  union    the vmap variant with each block an `envs.union.UnionVectorEnv`: a mixed batch stepped
+           one physics call per union scene (envs/union.py) instead of one per family.
 
 Reported: env-steps/s (median and best of `--repeats` timed runs after one warm-up run), physics
 steps/s (x5 substeps), trace+lower and XLA compile time (excluded from the rates), peak memory
@@ -81,7 +83,7 @@ def mixed_families(token: str) -> tuple[str, ...]:
 # XLA flags fix the same deadlock at >= 448 envs; RESULTS.md §1); chunks of 128 run at any size.
 CPU_CHUNK = 128
 AUTO = -1
-VARIANTS = ("vmap", "sharded", "per-family")
+VARIANTS = ("vmap", "sharded", "per-family", "union")
 
 
 def plan(n_families: int, requested: int, n_devices: int, chunk: int) -> tuple[int, int]:
@@ -117,7 +119,7 @@ def worker(spec: dict) -> dict:
         batch = per_family * len(families)
     else:
         batch, block = plan(len(families), spec["requested_batch"], n_devices, chunk)
-        programs = [common.SteppingProgram(families, batch, spec["steps"], n_devices, block, impl)]
+        programs = [common.SteppingProgram(families, batch, spec["steps"], n_devices, block, impl, spec.get("mixed_step", "per-family"))]
     turn = common.TimingTurn(*spec["turn"]) if spec.get("turn") else None
     try:
         result = common.measure_programs(programs, spec["repeats"], spec.get("compile_only", False), turn)
@@ -239,7 +241,7 @@ def main(argv: list[str] | None = None) -> None:
                 spec = {
                     "families": families, "requested_batch": requested, "chunk": args.chunk, "devices": n_devices, "steps": args.steps,
                     "repeats": args.repeats, "compile_only": args.compile_only, "per_family": variant == "per-family",
-                    "impl": args.impl,
+                    "impl": args.impl, "mixed_step": "union" if variant == "union" else "per-family",
                 }
                 start = time.perf_counter()
                 if spec["per_family"] and args.workers > 1:

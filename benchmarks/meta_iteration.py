@@ -69,22 +69,24 @@ def ml10_size_families(spec: str) -> tuple[str, ...]:
     return tuple(registry.check_name(f) for f in families)
 
 
-def setup(size: str, families_spec: str, impl: str = "jax"):
-    """(config, env, task_set, description) of a benchmark size, its envs on physics `impl` (envs/impls.py)."""
+def setup(size: str, families_spec: str, impl: str = "jax", mixed_step: str = "per-family"):
+    """(config, env, task_set, description) of a benchmark size, its envs on physics `impl` (envs/impls.py)
+    stepping several families as `mixed_step` says (`envs.task_sets.with_impl`)."""
     if size == "ml10":
         families = ml10_size_families(families_spec)
         n_families = len(families)
         config = MAMLConfig(meta_batch_size=ML10_TASKS // n_families, episodes_per_task=ML10_EPISODES, horizon=ML10_HORIZON)
-        task_set = task_sets.with_impl(mixed_task_set(families), impl)
+        task_set = task_sets.with_impl(mixed_task_set(families), impl, mixed_step)
     else:
         train = TrainConfig()
         config = train.maml
-        task_set = task_sets.get(train.task_set, train.seed, impl=impl)
+        task_set = task_sets.get(train.task_set, train.seed, impl=impl, mixed_step=mixed_step)
         families = task_set.train_families
     env = task_set.make_env(families, config.envs_per_family(1))  # the pieces and the total run on one device
     desc = (
         f"{size}: {len(families)} families x {config.meta_batch_size} tasks x {config.episodes_per_task} episodes "
-        f"x {config.horizon} steps ({', '.join(families)}), impl {task_sets.impl_of(task_set)}"
+        f"x {config.horizon} steps ({', '.join(families)}), impl {task_sets.impl_of(task_set)}, "
+        f"mixed step {task_sets.mixed_step_of(task_set)}"
     )
     return config, env, task_set, desc
 
@@ -145,11 +147,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--skip-total", action="store_true", help="time only the separately jitted pieces")
     parser.add_argument("--compile-only", action="store_true", help="compile every program and stop (fills JAX's persistent compilation cache when JAX_COMPILATION_CACHE_DIR is set; see gpu_session.sh)")
     parser.add_argument("--impl", choices=envs.impls.CHOICES, default="auto", help="the envs' physics: jax (MJX), warp (MuJoCo Warp) or auto (warp on a GPU with warp-lang, else jax); recorded as \"impl\"")
+    parser.add_argument("--mixed-step", choices=task_sets.MIXED_STEPS, default="per-family", help="several families stepped one physics call per family (per-family) or per union scene (union: envs/union.py); recorded as \"mixed_step\"")
     parser.add_argument("--out", type=Path, help="write the results as JSON here")
     args = parser.parse_args(argv)
 
     try:
-        config, env, task_set, desc = setup(args.size, args.families, args.impl)
+        config, env, task_set, desc = setup(args.size, args.families, args.impl, args.mixed_step)
     except ValueError as err:
         parser.error(str(err))
     learner = MAMLLearner(config, env, task_set)
@@ -160,6 +163,7 @@ def main(argv: list[str] | None = None) -> None:
         "command": " ".join(sys.argv),
         "size": args.size,
         "impl": task_sets.impl_of(task_set),
+        "mixed_step": task_sets.mixed_step_of(task_set),
         "description": desc,
         "env_steps_per_iteration": learner.env_steps_per_iteration,
         "compile_only": args.compile_only,

@@ -18,16 +18,16 @@ candidate pairs per world in its broadphase; every family's objects stay where t
     python benchmarks/union_scene_cost.py --families reach-v3,push-v3 --batch 32 --out /tmp/union.json
     python benchmarks/union_scene_cost.py --families ML10 --impl warp --batch 32768 --steps 20 --out union_warp.json
 
-The union takes the first family's table and the elliptic cone if any family uses it (Meta-World's
-cylinder families do); a family's own pairs keep their condim. Only the cost is measured here:
-nothing steps a union env's reward or reset.
+The union takes the elliptic cone if any family uses it (Meta-World's cylinder families do; the
+families must share a table); a family's own pairs keep their condim. Only the cost is measured here,
+with every family's objects in place: the union step itself (envs/union.py) splits families with
+different cones into separate unions and parks the objects not in play.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import re
 import time
 
 import common  # noqa: F401  (XLA's CPU flags before JAX starts)
@@ -36,36 +36,10 @@ import envs.task_sets
 import jax
 import jax.numpy as jnp
 import numpy as np
-from envs import scene
+from envs import scene, union
 from mujoco import mjx
 
 TASK_SET_FAMILIES = {"ML10": envs.task_sets.ML10_TRAIN, "MT10": envs.task_sets.MT10}
-NAME = re.compile(r'\bname="([^"]+)"')
-# MJCF attributes whose value names an element (renamed with it); others (`type="box"`, ...) are kept.
-REFERENCES = ("name", "body", "body1", "body2", "geom", "geom1", "geom2", "joint", "joint1", "joint2", "site", "mesh",
-              "material", "texture", "hfield", "tendon", "target", "childclass", "class")
-
-
-def prefixed(spec: scene.SceneSpec, prefix: str) -> scene.SceneSpec:
-    """`spec` with every name its bodies and assets define (and every reference to one) prefixed."""
-    defined = set(NAME.findall(spec.bodies)) | set(NAME.findall(spec.assets))
-
-    def rename(text: str) -> str:
-        return re.sub(r'\b(\w+)="([^"]+)"', lambda m: f'{m.group(1)}="{prefix}{m.group(2)}"'
-                      if m.group(1) in REFERENCES and m.group(2) in defined else m.group(0), text)
-
-    pairs = tuple((*(prefix + g if g in defined else g for g in pair[:2]), pair[2] if len(pair) > 2 else spec.condim)
-                  for pair in spec.pairs)
-    return scene.SceneSpec(name=spec.name, bodies=rename(spec.bodies), pairs=pairs, table=spec.table,
-                           assets=rename(spec.assets), cone=spec.cone, condim=spec.condim)
-
-
-def union_spec(specs: list[scene.SceneSpec]) -> scene.SceneSpec:
-    """One scene with every spec's bodies, assets and pairs (each spec's names prefixed f<i>_)."""
-    parts = [prefixed(s, f"f{i}_") for i, s in enumerate(specs)]
-    cone = "elliptic" if any(s.cone == "elliptic" for s in specs) else "pyramidal"
-    return scene.SceneSpec(name="union", bodies="".join(p.bodies for p in parts), pairs=sum((p.pairs for p in parts), ()),
-                           table=specs[0].table, assets="".join(p.assets for p in parts), cone=cone)
 
 
 def physics(mj_model, impl: str):
@@ -157,7 +131,8 @@ def main() -> None:
     tables = {s.table for s in specs}
     if len(tables) > 1:
         print(f"note: the families' tables differ ({sorted(tables)}); the union takes {specs[0].table!r}")
-    models = {"union": scene.build_model(union_spec(specs))}  # first: a union that does not compile fails at once
+    cone = "elliptic" if any(s.cone == "elliptic" for s in specs) else "pyramidal"  # the upper bound: one union for all
+    models = {"union": scene.build_model(union.union_spec(specs, cone=cone))}  # first: a union that does not compile fails at once
     models.update((f, scene.build_model(s)) for f, s in zip(families, specs))
     rows = {}
     for name, mj_model in [*((f, models[f]) for f in families), ("union", models["union"])]:

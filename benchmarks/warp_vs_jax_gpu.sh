@@ -2,7 +2,7 @@
 # impl="warp" against impl="jax" on one GPU (GitHub issue 17 item 4; benchmarks/RESULTS.md §4 and §7),
 # one device call, once warp-lang is staged (gpu_session.sh's header: the call carrying the last part,
 # or any later call on the same warm machine):
-#   OUT=$OUT bash benchmarks/warp_vs_jax_gpu.sh [single | mixed | union]
+#   OUT=$OUT bash benchmarks/warp_vs_jax_gpu.sh [single | mixed | union | union-step]
 # single (the default): push-v3 env-step latency and throughput at 20 / 200 / 2 000 / 32 768 envs
 #   under both impls, warp also without its per-step overflow check ($MJX_MAML_WARP_OVERFLOW_CHECK=off:
 #   what the check's host callback costs), then the ML10-size meta-iteration of one family (reach-v3,
@@ -18,6 +18,9 @@
 #   meta-iteration's sizes (200 envs: ML10-size, 20 per family; 2 000), mixed:ML10 as one program at
 #   524 288 envs, the trainer's default meta-iteration under both impls, and the ten-family ML10-size
 #   iteration without the per-step overflow check (what that check's ten host callbacks a step cost).
+# union-step: the union step itself (envs/union.py, `--mixed-step union`: one physics call per union
+#   scene, ML10's two scene groups) against the family-by-family step, under warp: the ten-family
+#   ML10-size meta-iteration both ways, and mixed:ML10 at 2 000 / 32 768 / 131 072 envs both ways.
 # Compiled first, timed one after another (gpu_session.sh WARM=1).
 set -u
 out=${OUT:?OUT must name the results folder}
@@ -51,6 +54,15 @@ case "${1:-single}" in
       "python3 benchmarks/meta_iteration.py --size default --repeats 2 --skip-pieces --impl jax --out $out/default_jax.json"
       "MJX_MAML_WARP_OVERFLOW_CHECK=off python3 benchmarks/meta_iteration.py --size ml10 --families ML10 --repeats 1 --skip-pieces --impl warp --out $out/ml10size_ml10_warp_nocheck.json"
     ) ;;
-  *) echo "unknown case '$1'; allowed: single, mixed, union" >&2; exit 2 ;;
+  union-step)
+    iteration="python3 benchmarks/meta_iteration.py --size ml10 --families ML10 --repeats 2 --skip-pieces --impl warp"
+    mixed="python3 benchmarks/env_throughput.py --tasks mixed:ML10 --steps 50 --repeats 2 --impl warp --batch-sizes 2000,32768,131072"
+    commands=(
+      "$iteration --mixed-step union --out $out/ml10size_ml10_warp_union.json"
+      "$iteration --mixed-step per-family --out $out/ml10size_ml10_warp_per_family.json"
+      "$mixed --variants union --out $out/mixed_ml10_warp_union.json"
+      "$mixed --variants vmap --out $out/mixed_ml10_warp_vmap.json"
+    ) ;;
+  *) echo "unknown case '$1'; allowed: single, mixed, union, union-step" >&2; exit 2 ;;
 esac
 WARM=1 BUDGET_S=${BUDGET_S:-560} bash benchmarks/gpu_session.sh "${commands[@]}"

@@ -25,7 +25,14 @@ import numpy as np
 from mujoco import mjx
 
 from envs import impls, scene, warp_physics
-from envs.core import ACTION_SIZE, EPISODE_LENGTH, OBS_SIZE, State, Task, sanitize_action
+from envs.core import (
+    ACTION_SIZE,
+    EPISODE_LENGTH,
+    OBS_SIZE,
+    State,
+    Task,
+    sanitize_action,
+)
 
 ACTION_SCALE = 0.01  # m of mocap motion per unit action
 MOCAP_LOW = np.array([-0.5, 0.40, 0.05])
@@ -131,24 +138,38 @@ class SawyerEnv:
         self.impl: str = impls.check(impl, allow_auto=False)
         if impl == "warp":
             impls.require_warp()
-        self.mj_model: mujoco.MjModel = scene.build_model(self.scene_spec())
+        mj_model = scene.build_model(self.scene_spec())
         self._warp: warp_physics.WarpPhysics | None = None
         if impl == "warp":
-            self._warp = warp_physics.WarpPhysics(self.name, self.mj_model)
+            self._warp = warp_physics.WarpPhysics(self.name, mj_model)
             self.mjx_model = self._warp.model
         else:
-            self.mjx_model = mjx.put_model(self.mj_model)
-        self.settled = scene.settle(self.mj_model, self.hand_init_pos, self.settle_steps)
-        ids = self.mj_model
-        joints = [ids.joint(j) for j in range(ids.njnt)]
-        self._qpos_address = {j.name: int(j.qposadr[0]) for j in joints if j.name}
-        self._dof_address = {j.name: int(j.dofadr[0]) for j in joints if j.name}
+            self.mjx_model = mjx.put_model(mj_model)
+        self._bind(mj_model, scene.settle(mj_model, self.hand_init_pos, self.settle_steps), mj_model.body_pos)
+        self._data0 = self._warp.data0 if self._warp else mjx.make_data(self.mjx_model)
+
+    def _bind(self, mj_model: mujoco.MjModel, settled: scene.SettledState, body_pos: np.ndarray, prefix: str = "") -> None:
+        """Binds the task code to a compiled scene: the model it looks its bodies, geoms and sites up in,
+        its joints' addresses, the robot's ids, the settled state and the bodies' placements before a
+        task variant moves any (`body_pos`, (nbody, 3) m).
+
+        `prefix`: the prefix of this family's names in a scene that holds other families' bodies too
+        (envs/union.py); the task code keeps its own names, and the other families' joints (names with
+        another `scene.FAMILY_PREFIX`) are not this family's.
+        """
+        self.mj_model = scene.FamilyModel(mj_model, prefix) if prefix else mj_model
+        self.settled = settled
+        self._body_pos0 = np.asarray(body_pos, np.float32)
+        joints = [mj_model.joint(j) for j in range(mj_model.njnt)]
+        own = {j.name: scene.local_name(j.name, prefix) for j in joints if j.name}
+        self._qpos_address = {own[j.name]: int(j.qposadr[0]) for j in joints if j.name and own[j.name]}
+        self._dof_address = {own[j.name]: int(j.dofadr[0]) for j in joints if j.name and own[j.name]}
         self._robot_dofs = self._address_range(self._dof_address, ARM_JOINTS + FINGER_JOINTS)
+        ids = self.mj_model
         self._hand = ids.body("hand").id
         self._left_pad, self._right_pad = ids.body("leftpad").id, ids.body("rightpad").id
         self._left_claw, self._right_claw = ids.body("leftclaw").id, ids.body("rightclaw").id
         self._ee_sites = jnp.array([ids.site("rightEndEffector").id, ids.site("leftEndEffector").id])
-        self._data0 = self._warp.data0 if self._warp else mjx.make_data(self.mjx_model)
 
     # ----------------------------------------------------------------------------- joint addresses
     def qpos_address(self, joint: str) -> int:
@@ -317,6 +338,28 @@ class SawyerEnv:
         (low, high), (hidden_low, hidden_high) = self.observation_bounds(True), self.observation_bounds(False)
         return jnp.clip(obs, jnp.where(goal_observable, low, hidden_low), jnp.where(goal_observable, high, hidden_high))
 
+    def initial_state(self, task: Task) -> tuple[jax.Array, jax.Array, jax.Array, dict[str, jax.Array]]:
+        """What a reset starts the physics from, before any kinematics: qpos (nq,), qvel (nv,), body_pos
+        (nbody, 3) m (the fixtures placed for `task.rand_vec`) and the episode constants."""
+        rand_vec = task.rand_vec[: self.rand_size]
+        qpos, placed, episode = self.layout(rand_vec, jnp.asarray(self.settled.qpos))
+        body_pos = jnp.asarray(self._body_pos0)
+        for body, pos in placed.items():
+            body_pos = body_pos.at[self.mj_model.body(body).id].set(pos)
+        robot = self._robot_dofs  # the arm and fingers keep their settled velocity; objects start at rest
+        qvel = jnp.zeros(self.mj_model.nv).at[robot].set(jnp.asarray(self.settled.qvel[robot]))
+        episode = {
+            "init_tcp": jnp.asarray(self.settled.tcp),
+            "hand_init_pos": jnp.asarray(self.hand_init_pos),
+            **episode,
+        }
+        return qpos, qvel, body_pos, episode
+
+    def first_observation(self, data: mjx.Data, episode: dict[str, jax.Array], task: Task) -> tuple[jax.Array, jax.Array]:
+        """The reset's frame (18,) and observation (39,) of `data` after its kinematics."""
+        frame = self.frame(data)
+        return frame, jnp.concatenate([frame, frame, self.goal_obs(episode, task.goal_observable)])
+
     def reset(self, rng: jax.Array, task: Task) -> State:
         """Resets to the task's initial state (the settled robot, objects placed from `task.rand_vec`).
 
@@ -324,62 +367,30 @@ class SawyerEnv:
         for the Brax/Playground signature.
         """
         del rng
-        rand_vec = task.rand_vec[: self.rand_size]
-        qpos, placed, episode = self.layout(rand_vec, jnp.asarray(self.settled.qpos))
-        model = self.mj_model
-        body_pos = jnp.asarray(model.body_pos, jnp.float32)
-        for body, pos in placed.items():
-            body_pos = body_pos.at[model.body(body).id].set(pos)
-        mocap_pos = jnp.asarray(self.hand_init_pos, jnp.float32)[None]
-        mocap_quat = jnp.asarray(scene.MOCAP_QUAT, jnp.float32)[None]
-        robot = self._robot_dofs  # the arm and fingers keep their settled velocity; objects start at rest
-        qvel = jnp.zeros(model.nv).at[robot].set(jnp.asarray(self.settled.qvel[robot]))
-        data = self._data0.replace(qpos=qpos, qvel=qvel, mocap_pos=mocap_pos, mocap_quat=mocap_quat)
+        qpos, qvel, body_pos, episode = self.initial_state(task)
+        data = initial_data(self._data0, qpos, qvel, jnp.asarray(self.hand_init_pos, jnp.float32))
         # Positions only: the observation needs kinematics, and every step starts with a full forward pass.
         data = self._kinematics(self._model(body_pos), data)
-        episode = {
-            "init_tcp": jnp.asarray(self.settled.tcp),
-            "hand_init_pos": jnp.asarray(self.hand_init_pos),
-            **episode,
-        }
-        frame = self.frame(data)
-        obs = jnp.concatenate([frame, frame, self.goal_obs(episode, task.goal_observable)])
-        zero = jnp.zeros(())
-        info = {
-            "success": zero,
-            "truncation": zero,
-            "steps": jnp.zeros((), jnp.int32),
-            "prev_frame": frame,
-            "body_pos": body_pos,
-            "episode": episode,
-            "task": task,
-        }
-        return State(data=data, obs=obs, reward=zero, done=zero, metrics={"success": zero, "reward": zero}, info=info)
+        frame, obs = self.first_observation(data, episode, task)
+        return reset_state(data, frame, obs, body_pos, episode, task)
 
-    def step(self, state: State, action: jax.Array) -> State:
-        """One Meta-World step: mocap increment, 5 physics substeps, observation, reward (docs/metaworld.md §1.4)."""
-        action = sanitize_action(action)
-        data = state.data
-        target = jnp.clip(data.mocap_pos[0] + action[:3] * ACTION_SCALE, np.asarray(self.mocap_low), MOCAP_HIGH)
-        data = data.replace(mocap_pos=target[None], ctrl=jnp.array([action[3], -action[3]]))
-        model = self._model(state.info["body_pos"])
-        data = self._physics(model, data)
-        task, episode = state.info["task"], state.info["episode"]
+    def observe(self, data: mjx.Data, state: State, action: jax.Array, episode: dict[str, jax.Array]) -> tuple[jax.Array, ...]:
+        """A step's frame (18,), clipped observation (39,), reward () and success () from the data after
+        its physics; `state` is the state before the step, `episode` this family's episode constants."""
+        task = state.info["task"]
         frame = self.frame(data)
         obs = jnp.concatenate([frame, state.info["prev_frame"], self.goal_obs(episode, task.goal_observable)])
         obs = self.clip_obs(obs, task.goal_observable)
         reward, success = self.reward(obs, action, self.live(data), episode)
-        steps = state.info["steps"] + 1
-        truncation = (steps >= self.episode_length).astype(jnp.float32)
-        info = {**state.info, "success": success, "truncation": truncation, "steps": steps, "prev_frame": frame}
-        return State(
-            data=data,
-            obs=obs,
-            reward=reward,
-            done=truncation,
-            metrics={"success": success, "reward": reward},
-            info=info,
-        )
+        return frame, obs, reward, success
+
+    def step(self, state: State, action: jax.Array) -> State:
+        """One Meta-World step: mocap increment, 5 physics substeps, observation, reward (docs/metaworld.md §1.4)."""
+        action = sanitize_action(action)
+        data = actuate(state.data, action, jnp.asarray(self.mocap_low, jnp.float32))
+        data = self._physics(self._model(state.info["body_pos"]), data)
+        frame, obs, reward, success = self.observe(data, state, action, state.info["episode"])
+        return stepped_state(state, data, frame, obs, reward, success, self.episode_length)
 
     @functools.cached_property
     def jit_reset(self):
@@ -391,3 +402,41 @@ class SawyerEnv:
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.name!r})" if self.impl == "jax" else f"{type(self).__name__}({self.name!r}, impl={self.impl!r})"
+
+
+def initial_data(data0: mjx.Data, qpos: jax.Array, qvel: jax.Array, hand_init_pos: jax.Array) -> mjx.Data:
+    """`data0` (an initial `mjx.Data`) at a reset's qpos (nq,) and qvel (nv,), the mocap at the hand's
+    start `hand_init_pos` (3,) m."""
+    mocap_quat = jnp.asarray(scene.MOCAP_QUAT, jnp.float32)[None]
+    return data0.replace(qpos=qpos, qvel=qvel, mocap_pos=hand_init_pos[None], mocap_quat=mocap_quat)
+
+
+def actuate(data: mjx.Data, action: jax.Array, mocap_low: jax.Array) -> mjx.Data:
+    """`data` with a sanitised action (4,) applied: the mocap target moved by `ACTION_SCALE` per unit and
+    clipped to [mocap_low (3,), MOCAP_HIGH] m, and the gripper's two position targets set."""
+    target = jnp.clip(data.mocap_pos[0] + action[:3] * ACTION_SCALE, mocap_low, MOCAP_HIGH)
+    return data.replace(mocap_pos=target[None], ctrl=jnp.array([action[3], -action[3]]))
+
+
+def reset_state(data: mjx.Data, frame: jax.Array, obs: jax.Array, body_pos: jax.Array, episode, task: Task) -> State:
+    """The State a reset returns (`State`'s fields; `episode`: the per-episode constants)."""
+    zero = jnp.zeros(())
+    info = {
+        "success": zero,
+        "truncation": zero,
+        "steps": jnp.zeros((), jnp.int32),
+        "prev_frame": frame,
+        "body_pos": body_pos,
+        "episode": episode,
+        "task": task,
+    }
+    return State(data=data, obs=obs, reward=zero, done=zero, metrics={"success": zero, "reward": zero}, info=info)
+
+
+def stepped_state(state: State, data: mjx.Data, frame: jax.Array, obs: jax.Array, reward: jax.Array,
+                  success: jax.Array, episode_length: int) -> State:
+    """The State a step returns from the one before it and what the step computed."""
+    steps = state.info["steps"] + 1
+    truncation = (steps >= episode_length).astype(jnp.float32)
+    info = {**state.info, "success": success, "truncation": truncation, "steps": steps, "prev_frame": frame}
+    return State(data=data, obs=obs, reward=reward, done=truncation, metrics={"success": success, "reward": reward}, info=info)

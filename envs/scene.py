@@ -140,7 +140,7 @@ def _robot_xml() -> str:
     """The robot's body tree (envs/assets/sawyer.xml), with Meta-World's hand cameras on its `hand` body."""
     with open(os.path.join(ASSETS, "sawyer.xml")) as f:
         text = f.read()
-    robot = re.search(r"<worldbody>(.*)</worldbody>", text, re.S).group(1)
+    robot = re.search(r"<worldbody>(.*)</worldbody>", text, re.DOTALL).group(1)
     robot, found = re.subn(r'(<body name="hand"[^>]*>)', lambda m: m.group(1) + _HAND_CAMERAS, robot, count=1)
     if not found:
         raise ValueError(f"{ASSETS}/sawyer.xml has no body named 'hand' for the hand cameras")
@@ -194,7 +194,7 @@ def _mixed_pair(model: mujoco.MjModel, name1: str, name2: str, condim: int = 3) 
     )
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def build_model(spec: SceneSpec) -> mujoco.MjModel:
     """Compiles the task scene (cached per spec). The model is MJX-ready (`mjx.put_model`)."""
     bare = mujoco.MjModel.from_xml_string(_scene_xml(spec, ""))
@@ -204,6 +204,53 @@ def build_model(spec: SceneSpec) -> mujoco.MjModel:
             raise ValueError(f"geom {name!r} of {spec.name} must have contype=conaffinity=0 (pairs only)")
     contact = "".join(_mixed_pair(bare, pair[0], pair[1], pair[2] if len(pair) > 2 else spec.condim) for pair in spec.pairs)
     return mujoco.MjModel.from_xml_string(_scene_xml(spec, contact))
+
+
+# A scene holding several families' bodies (envs/union.py) prefixes each family's names with this.
+FAMILY_PREFIX = re.compile(r"^f\d+_")
+
+
+def family_prefix(index: int) -> str:
+    """The name prefix of the `index`-th family of a union scene ("f0_", "f1_", ...)."""
+    return f"f{index}_"
+
+
+def local_name(name: str, prefix: str) -> str | None:
+    """A scene name as family `prefix` calls it: without the prefix if it has it, unchanged if it has no
+    family prefix (the robot's, the table's), None if it is another family's."""
+    if prefix and name.startswith(prefix):
+        return name[len(prefix):]
+    return None if FAMILY_PREFIX.match(name) else name
+
+
+class FamilyModel:
+    """A compiled scene seen through one family's names: `body`, `geom`, `site` and `joint` look `prefix +
+    name` up first, then `name` (the robot's and the table's, which no family prefixes); every other
+    attribute is the `mujoco.MjModel`'s. Lets a task's code, which names its own bodies, run unchanged
+    on a scene that holds other families' bodies too (envs/union.py)."""
+
+    def __init__(self, model: mujoco.MjModel, prefix: str) -> None:
+        self._model, self.prefix = model, prefix
+
+    def __getattr__(self, attr: str):
+        return getattr(self._model, attr)
+
+    def _find(self, kind: mujoco.mjtObj, accessor: str, name):
+        if isinstance(name, str) and mujoco.mj_name2id(self._model, kind, self.prefix + name) >= 0:
+            name = self.prefix + name
+        return getattr(self._model, accessor)(name)
+
+    def body(self, name):
+        return self._find(mujoco.mjtObj.mjOBJ_BODY, "body", name)
+
+    def geom(self, name):
+        return self._find(mujoco.mjtObj.mjOBJ_GEOM, "geom", name)
+
+    def site(self, name):
+        return self._find(mujoco.mjtObj.mjOBJ_SITE, "site", name)
+
+    def joint(self, name):
+        return self._find(mujoco.mjtObj.mjOBJ_JOINT, "joint", name)
 
 
 MOCAP_QUAT = np.array([1.0, 0.0, 1.0, 0.0]) / np.sqrt(2.0)  # Meta-World forces (1, 0, 1, 0), normalised

@@ -316,25 +316,43 @@ def describe() -> list[tuple[str, str]]:
     return [(name, entry.description) for name, entry in _TASK_SETS.items()]
 
 
-def with_impl(task_set: TaskSetLike, impl: str) -> TaskSetLike:
-    """`task_set` whose batch envs run on physics implementation `impl` (envs/impls.py).
+# How a batch env steps several families: one physics call per family (`envs.VectorEnv`) or one per
+# union scene (`envs.union.UnionVectorEnv`: a GPU design, benchmarks/RESULTS.md §7).
+MIXED_STEPS: tuple[str, ...] = ("per-family", "union")
 
-    A `TaskSet` stepping `envs.VectorEnv`s gets `make_env = VectorEnv(..., impl=impl)` ("auto"
-    resolved; "jax" leaves it as it is). A task set with envs of its own (another `make_env`) is left
-    as it is for "jax" and "auto" (which then means its own envs).
+
+def with_impl(task_set: TaskSetLike, impl: str, mixed_step: str = "per-family") -> TaskSetLike:
+    """`task_set` whose batch envs run on physics implementation `impl` (envs/impls.py), stepping several
+    families one physics call per family ("per-family": `envs.VectorEnv`) or per union scene ("union":
+    `envs.union.UnionVectorEnv`).
+
+    A `TaskSet` stepping `envs.VectorEnv`s gets `make_env = VectorEnv(..., impl=impl)` or
+    `UnionVectorEnv(..., impl=impl)` ("auto" resolved; "jax" and "per-family" leave it as it is). A task
+    set with envs of its own (another `make_env`) is left as it is for "jax" and "auto" (which then means
+    its own envs) with "per-family".
 
     Raises:
-      ValueError: for a bad `impl`, or "warp" for a task set whose envs are not `envs.VectorEnv`s.
+      ValueError: for a bad `impl` or `mixed_step`, or "warp" or "union" for a task set whose envs are not
+        `envs.VectorEnv`s.
     """
     impls.check(impl)
+    if mixed_step not in MIXED_STEPS:
+        raise ValueError(f"mixed_step must be one of {', '.join(map(repr, MIXED_STEPS))}; got {mixed_step!r}")
     own_envs = not (isinstance(task_set, TaskSet) and task_set.make_env is VectorEnv)
+    name = getattr(task_set, "name", type(task_set).__name__)
     if impl == "warp" and own_envs:
-        raise ValueError(f"impl='warp' is for the MJX task families' envs.VectorEnv; task set "
-                         f"{getattr(task_set, 'name', type(task_set).__name__)!r} builds envs of its own")
-    if own_envs or impls.resolve(impl) == "jax":
+        raise ValueError(f"impl='warp' is for the MJX task families' envs.VectorEnv; task set {name!r} builds envs of its own")
+    if mixed_step == "union" and own_envs:
+        raise ValueError(f"mixed_step='union' is for the MJX task families' envs.VectorEnv; task set {name!r} builds envs of its own")
+    resolved = impls.resolve(impl)
+    if own_envs or (resolved == "jax" and mixed_step == "per-family"):
         return task_set
-    impls.require_warp()
-    return dataclasses.replace(task_set, make_env=functools.partial(VectorEnv, impl="warp"))
+    if resolved == "warp":
+        impls.require_warp()
+    from envs.union import UnionVectorEnv
+
+    env_class = UnionVectorEnv if mixed_step == "union" else VectorEnv
+    return dataclasses.replace(task_set, make_env=functools.partial(env_class, impl=resolved))
 
 
 def impl_of(task_set: TaskSetLike) -> str:
@@ -344,21 +362,33 @@ def impl_of(task_set: TaskSetLike) -> str:
     return make_env.keywords.get("impl", "jax") if isinstance(make_env, functools.partial) else "jax"
 
 
-def get(name: str, seed: int = 0, impl: str = "jax") -> TaskSetLike:
+def mixed_step_of(task_set: TaskSetLike) -> str:
+    """How `task_set`'s batch envs step several families: "union" for a task set of
+    `with_impl(..., mixed_step="union")`, "per-family" otherwise."""
+    from envs.union import UnionVectorEnv
+
+    make_env = getattr(task_set, "make_env", None)
+    return "union" if isinstance(make_env, functools.partial) and make_env.func is UnionVectorEnv else "per-family"
+
+
+def get(name: str, seed: int = 0, impl: str = "jax", mixed_step: str = "per-family") -> TaskSetLike:
     """The task set registered as `name` (or covered by a registered pattern), built with `seed`.
 
     Built in: "ML1:<task>", "MT1:<task>" (<task> any registered family), "ML10", "MT10", "PAPER", "ML25",
     "MT25", "ML45", "MT50".
-    `impl`: the physics of its batch envs, "jax", "warp" or "auto" (`with_impl`; envs/impls.py).
+    `impl`: the physics of its batch envs, "jax", "warp" or "auto" (`with_impl`; envs/impls.py);
+    `mixed_step`: how they step several families, "per-family" or "union" (`with_impl`).
 
     Raises:
       ValueError: naming the allowed names for an unknown set, the known families for an unknown
         <task>, and the missing families for a set whose families are not all implemented yet; a bad
-        `impl` (before the set is built).
+        `impl` or `mixed_step` (before the set is built).
       TypeError: if the registered factory returns no `TaskSetLike`.
       ImportError: impl="warp" where warp-lang is missing (naming `pip install 'mjx_maml[warp]'`).
     """
     impls.check(impl)
+    if mixed_step not in MIXED_STEPS:
+        raise ValueError(f"mixed_step must be one of {', '.join(map(repr, MIXED_STEPS))}; got {mixed_step!r}")
     if name in _TASK_SETS:
         entry, args = _TASK_SETS[name], (seed,)
     elif (pattern := _pattern_of(name)) is not None:
@@ -371,7 +401,7 @@ def get(name: str, seed: int = 0, impl: str = "jax") -> TaskSetLike:
     task_set = entry.factory(*args)
     if not isinstance(task_set, TaskSetLike):
         raise TypeError(f"the factory of task set {name!r} returned {type(task_set).__name__}, not a task set (TaskSetLike)")
-    return with_impl(task_set, impl)
+    return with_impl(task_set, impl, mixed_step)
 
 
 register_task_set("ML1:<task>", ml1)

@@ -93,6 +93,8 @@ class EvalConfig:
       impl: the envs' physics: "jax" (MJX), "warp" (MuJoCo Warp; needs `pip install
         'mjx_maml[warp]'`) or "auto" ("warp" on a GPU where warp-lang is installed, else "jax"),
         whichever the run trained on (envs/impls.py).
+      mixed_step: how the batch envs step several families, "per-family" or "union" (as
+        `TrainConfig.mixed_step`), whichever the run trained with.
       compile_cache: JAX's persistent compilation cache directory, so a re-evaluation of the same
         shapes skips MJX's minutes-long CPU compiles; "default": $MJX_MAML_JAX_CACHE or
         ~/.cache/mjx_maml/jax (the tests' cache); empty: off. A process-level setting: the command
@@ -118,6 +120,7 @@ class EvalConfig:
     baseline_from: Path | None = None
     compile_cache: str = "default"
     impl: Literal[cli.IMPL_CHOICES] = "auto"
+    mixed_step: Literal[cli.MIXED_STEP_CHOICES] = "per-family"
     ppo: PPOConfig = PPOConfig()
     metaworld: MetaWorldSettings = MetaWorldSettings()
 
@@ -136,6 +139,8 @@ class EvalConfig:
             raise ValueError(f"report_steps {bad} outside [0, {self.updates}] (the adaptation steps K of the protocol)")
         if self.impl not in cli.IMPL_CHOICES:
             raise ValueError(f"impl must be one of {', '.join(map(repr, cli.IMPL_CHOICES))}; got {self.impl!r}")
+        if self.mixed_step not in cli.MIXED_STEP_CHOICES:
+            raise ValueError(f"mixed_step must be one of {', '.join(map(repr, cli.MIXED_STEP_CHOICES))}; got {self.mixed_step!r}")
         if self.ppo.variants and self.protocol != "variants":
             raise ValueError(f"ppo.variants must be 0 under {self.protocol!r}; got {self.ppo.variants}")
         if self.split != "test" and self.protocol == "metaworld":
@@ -344,7 +349,7 @@ def evaluate(config: EvalConfig, log: Log = _quiet) -> dict:
 
     which = f"checkpoint {config.checkpoint}" if config.checkpoint else "newest checkpoint"
     log(f"loading the run in {config.run_dir} ({which})")
-    run = runs.load_run(config.run_dir, config.checkpoint, impl=config.impl)
+    run = runs.load_run(config.run_dir, config.checkpoint, impl=config.impl, mixed_step=config.mixed_step)
     task_set = run.task_set
     plan = make_plan(config, run)
     families = plan.families
@@ -362,6 +367,7 @@ def evaluate(config: EvalConfig, log: Log = _quiet) -> dict:
                 "algorithm": run.algorithm, run.algorithm: json.loads(json.dumps(dataclasses.asdict(run.config)))},
         "config": json.loads(json.dumps(dataclasses.asdict(config), default=str)),
         "impl": envs.task_sets.impl_of(task_set),  # the physics used (config.impl may say "auto")
+        "mixed_step": envs.task_sets.mixed_step_of(task_set),
         "protocol": config.protocol,
         "families": list(families),
         "variants_per_family": plan.per_family,

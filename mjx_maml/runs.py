@@ -73,11 +73,12 @@ def read_config(run_dir: Path) -> dict:
     return saved
 
 
-def load_run(run_dir: Path, step: int = 0, impl: str = "jax") -> Run:
+def load_run(run_dir: Path, step: int = 0, impl: str = "jax", mixed_step: str = "per-family") -> Run:
     """Reads `run_dir`'s config.json, rebuilds its learner and restores checkpoint `step` (0: the newest).
 
     `impl`: the physics of the task set's envs ("jax", "warp" or "auto"; envs/impls.py), whichever the
-    run was trained on (the policy does not depend on it).
+    run was trained on (the policy does not depend on it); `mixed_step`: how its batch envs step several
+    families, "per-family" or "union" (`envs.task_sets.with_impl`), whichever the run was trained with.
 
     Raises:
       ValueError: naming the run dir, config file or checkpoint that is missing, unreadable or corrupt
@@ -101,7 +102,7 @@ def load_run(run_dir: Path, step: int = 0, impl: str = "jax") -> Run:
     checkpoints = run_dir / "checkpoints"
     if not checkpoints.is_dir():
         raise ValueError(f"run dir {run_dir} has no checkpoints ({checkpoints} is missing)")
-    task_set = envs.task_sets.get(saved["task_set"], saved["seed"], impl=impl)
+    task_set = envs.task_sets.get(saved["task_set"], saved["seed"], impl=impl, mixed_step=mixed_step)
     families = tuple(task_set.train_families)
     learner = algorithm.make_learner(config, task_set.make_env(families, config.envs_per_family(1)), task_set)
     checkpointer = Checkpointer(checkpoints)

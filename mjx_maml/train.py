@@ -105,6 +105,10 @@ class TrainConfig:
       impl: the envs' physics: "jax" (MJX), "warp" (MuJoCo Warp; needs `pip install
         'mjx_maml[warp]'`) or "auto" ("warp" on a GPU where warp-lang is installed, else "jax"; a
         --resume keeps the saved run's). config.json records the one used (envs/impls.py).
+      mixed_step: how a batch of several families is stepped: "per-family" (one physics call per
+        family, `envs.VectorEnv`) or "union" (one per union scene, `envs.union.UnionVectorEnv`: for the
+        GPU under "warp", where ML10's ten family steps per env step are launch-bound;
+        benchmarks/RESULTS.md §7). One family steps the same either way, up to the solver's rounding.
       maml: MAML-PPO's hyper-parameters.
     """
 
@@ -123,6 +127,7 @@ class TrainConfig:
     num_processes: int = 1
     process_id: int = 0
     impl: Literal[cli.IMPL_CHOICES] = "auto"
+    mixed_step: Literal[cli.MIXED_STEP_CHOICES] = "per-family"
     maml: MAMLConfig = MAMLConfig(meta_batch_size=10, episodes_per_task=4, horizon=150, hidden_sizes=(100, 100))
 
     def __post_init__(self):
@@ -144,6 +149,8 @@ class TrainConfig:
             raise ValueError(f"process_id must be in [0, num_processes={self.num_processes}); got {self.process_id}")
         if self.impl not in cli.IMPL_CHOICES:
             raise ValueError(f"impl must be one of {', '.join(map(repr, cli.IMPL_CHOICES))}; got {self.impl!r}")
+        if self.mixed_step not in cli.MIXED_STEP_CHOICES:
+            raise ValueError(f"mixed_step must be one of {', '.join(map(repr, cli.MIXED_STEP_CHOICES))}; got {self.mixed_step!r}")
         if self.num_processes > 1 and not self.coordinator_address:
             raise ValueError("a multi-process run (num_processes > 1) needs --coordinator-address host:port")
 
@@ -191,6 +198,7 @@ def check_resumable(saved: dict[str, Any], config: TrainConfig) -> None:
         return "(absent)" if value is absent else repr(value)
 
     before.setdefault("impl", "jax")  # runs saved before --impl existed ran on MJX's JAX physics
+    before.setdefault("mixed_step", "per-family")  # and before --mixed-step, family by family
     if now.get("impl") == "auto":  # a resume with --impl auto runs on the saved run's impl
         now["impl"] = before["impl"]
     keys = [*now, *(k for k in before if k not in now)]
@@ -347,7 +355,7 @@ def train(config: TrainConfig) -> Path:
     n_devices = mesh.devices.size
     if config.impl == "auto" and config.resume:
         config = dataclasses.replace(config, impl=json.loads(config_path.read_text()).get("impl", "jax"))
-    task_set = envs.task_sets.get(config.task_set, config.seed, impl=config.impl)
+    task_set = envs.task_sets.get(config.task_set, config.seed, impl=config.impl, mixed_step=config.mixed_step)
     config = dataclasses.replace(config, impl=envs.task_sets.impl_of(task_set))  # "auto" resolved, for config.json
     families = tuple(task_set.train_families)
     env = task_set.make_env(families, settings.envs_per_family(n_devices))

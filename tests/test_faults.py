@@ -474,6 +474,7 @@ def test_help_listing_matches_the_envs():
 
     assert cli.META_WORLD_TASKS == envs.TASK_NAMES
     assert cli.IMPL_CHOICES == envs.impls.CHOICES
+    assert cli.MIXED_STEP_CHOICES == envs.task_sets.MIXED_STEPS
     for name, summary in cli.TASK_SETS.items():
         try:
             envs.task_sets.get(name.replace("<task>", "reach-v3"), seed=0)
