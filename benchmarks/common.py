@@ -61,7 +61,8 @@ class SteppingProgram:
     global batch (blocks in order, family-major inside a block) uses action stream `i % 16` and the
     ML1 train task `j % 50` of its family (j its index inside its family's group). `impl`: the
     envs' physics ("jax", "warp" or "auto"; envs/impls.py); `mixed_step`: "per-family" (a block is a
-    `VectorEnv`) or "union" (an `envs.union.UnionVectorEnv`: one physics call per union scene).
+    `VectorEnv`), "union" or "union-elliptic" (an `envs.union.UnionVectorEnv`: one physics call per
+    union scene; `envs.task_sets.MIXED_STEPS`).
     """
 
     def __init__(self, families: tuple[str, ...], batch_size: int, steps: int, n_devices: int = 1, chunk: int = 0,
@@ -78,10 +79,11 @@ class SteppingProgram:
         self.n_devices, self.block = n_devices, block
         self.n_blocks = batch_size // block
         self.blocks_per_device = self.n_blocks // n_devices
-        if mixed_step == "union":
+        if mixed_step.startswith("union"):
             from envs.union import UnionVectorEnv
 
-            self.env = UnionVectorEnv(families, block // n_fam, impl=impl)
+            cone = "elliptic" if mixed_step == "union-elliptic" else None
+            self.env = UnionVectorEnv(families, block // n_fam, impl=impl, cone=cone)
         else:
             self.env = envs.VectorEnv(families, block // n_fam, impl=impl)
         self.mesh = Mesh(np.array(jax.devices()[:n_devices]), ("batch",))

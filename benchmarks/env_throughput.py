@@ -18,7 +18,8 @@ subprocess (so peak memory is per measurement and a hang is killed after `--time
            10-minute device call) and then time their programs one after another
            (`common.TimingTurn`), so the timed device work is the same; the row sums their times.
   union    the vmap variant with each block an `envs.union.UnionVectorEnv`: a mixed batch stepped
-           one physics call per union scene (envs/union.py) instead of one per family.
+           one physics call per union scene (envs/union.py) instead of one per family;
+           union-elliptic: one union per table, every family on the elliptic cone.
 
 Reported: env-steps/s (median and best of `--repeats` timed runs after one warm-up run), physics
 steps/s (x5 substeps), trace+lower and XLA compile time (excluded from the rates), peak memory
@@ -83,7 +84,7 @@ def mixed_families(token: str) -> tuple[str, ...]:
 # XLA flags fix the same deadlock at >= 448 envs; RESULTS.md §1); chunks of 128 run at any size.
 CPU_CHUNK = 128
 AUTO = -1
-VARIANTS = ("vmap", "sharded", "per-family", "union")
+VARIANTS = ("vmap", "sharded", "per-family", "union", "union-elliptic")
 
 
 def plan(n_families: int, requested: int, n_devices: int, chunk: int) -> tuple[int, int]:
@@ -241,7 +242,7 @@ def main(argv: list[str] | None = None) -> None:
                 spec = {
                     "families": families, "requested_batch": requested, "chunk": args.chunk, "devices": n_devices, "steps": args.steps,
                     "repeats": args.repeats, "compile_only": args.compile_only, "per_family": variant == "per-family",
-                    "impl": args.impl, "mixed_step": "union" if variant == "union" else "per-family",
+                    "impl": args.impl, "mixed_step": variant if variant.startswith("union") else "per-family",
                 }
                 start = time.perf_counter()
                 if spec["per_family"] and args.workers > 1:

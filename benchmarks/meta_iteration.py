@@ -147,7 +147,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--skip-total", action="store_true", help="time only the separately jitted pieces")
     parser.add_argument("--compile-only", action="store_true", help="compile every program and stop (fills JAX's persistent compilation cache when JAX_COMPILATION_CACHE_DIR is set; see gpu_session.sh)")
     parser.add_argument("--impl", choices=envs.impls.CHOICES, default="auto", help="the envs' physics: jax (MJX), warp (MuJoCo Warp) or auto (warp on a GPU with warp-lang, else jax); recorded as \"impl\"")
-    parser.add_argument("--mixed-step", choices=task_sets.MIXED_STEPS, default="per-family", help="several families stepped one physics call per family (per-family) or per union scene (union: envs/union.py); recorded as \"mixed_step\"")
+    parser.add_argument("--mixed-step", choices=task_sets.MIXED_STEPS, default="per-family", help="several families stepped one physics call per family (per-family), per union scene (union: envs/union.py) or per union on the elliptic cone (union-elliptic); recorded as \"mixed_step\"")
     parser.add_argument("--out", type=Path, help="write the results as JSON here")
     args = parser.parse_args(argv)
 

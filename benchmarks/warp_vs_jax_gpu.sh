@@ -19,8 +19,9 @@
 #   524 288 envs, the trainer's default meta-iteration under both impls, and the ten-family ML10-size
 #   iteration without the per-step overflow check (what that check's ten host callbacks a step cost).
 # union-step: the union step itself (envs/union.py, `--mixed-step union`: one physics call per union
-#   scene, ML10's two scene groups) against the family-by-family step, under warp: the ten-family
-#   ML10-size meta-iteration both ways, and mixed:ML10 at 2 000 / 32 768 / 131 072 envs both ways.
+#   scene, ML10's two scene groups; `union-elliptic`: one, every family on the elliptic cone) against
+#   the family-by-family step, under warp: the ten-family ML10-size meta-iteration the three ways, and
+#   mixed:ML10 at 2 000 / 32 768 / 131 072 envs the three ways.
 # Compiled first, timed one after another (gpu_session.sh WARM=1).
 set -u
 out=${OUT:?OUT must name the results folder}
@@ -59,8 +60,9 @@ case "${1:-single}" in
     mixed="python3 benchmarks/env_throughput.py --tasks mixed:ML10 --steps 50 --repeats 2 --impl warp --batch-sizes 2000,32768,131072"
     commands=(
       "$iteration --mixed-step union --out $out/ml10size_ml10_warp_union.json"
+      "$iteration --mixed-step union-elliptic --out $out/ml10size_ml10_warp_union_elliptic.json"
       "$iteration --mixed-step per-family --out $out/ml10size_ml10_warp_per_family.json"
-      "$mixed --variants union --out $out/mixed_ml10_warp_union.json"
+      "$mixed --variants union,union-elliptic --out $out/mixed_ml10_warp_union.json"
       "$mixed --variants vmap --out $out/mixed_ml10_warp_vmap.json"
     ) ;;
   *) echo "unknown case '$1'; allowed: single, mixed, union, union-step" >&2; exit 2 ;;

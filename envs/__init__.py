@@ -9,7 +9,8 @@
 
 `envs.render(env, states)` draws states (any leading axes) as RGB frames with Meta-World's cameras
 (the attribute is the function; the module's other names: `from envs.render import cameras, check_view`).
-Mixed families step together through `envs.VectorEnv`; Meta-World's benchmark task sets are in
+Mixed families step together through `envs.VectorEnv` (one physics call per family) or
+`envs.union.UnionVectorEnv` (one per union scene, for the GPU); Meta-World's benchmark task sets are in
 `envs.task_sets`. New task families register with `@envs.register`, new task sets with
 `envs.register_task_set` (docs/adding_a_task.md). Importing `envs` sets no process-level state
 (XLA flags, compile cache): `envs.runtime.configure()` does.

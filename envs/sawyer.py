@@ -289,15 +289,10 @@ class SawyerEnv:
         return self.mjx_model.replace(body_pos=body_pos)
 
     def _kinematics(self, model: mjx.Model, data: mjx.Data) -> mjx.Data:
-        """A reset's positions (`mjx.kinematics`; under warp also the world-static geoms' poses)."""
-        return self._warp.kinematics(model, data) if self._warp else mjx.kinematics(model, data)
+        return kinematics(self._warp, model, data)
 
     def _physics(self, model: mjx.Model, data: mjx.Data) -> mjx.Data:
-        """One env step's physics: `scene.FRAME_SKIP` substeps, then the kinematics of the new qpos."""
-        if self._warp:
-            return self._warp.step(model, data)
-        data = jax.lax.fori_loop(0, scene.FRAME_SKIP, lambda _, d: mjx.step(model, d), data)
-        return mjx.kinematics(model, data)
+        return physics(self._warp, model, data)
 
     @property
     def rand_size(self) -> int:
@@ -402,6 +397,20 @@ class SawyerEnv:
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.name!r})" if self.impl == "jax" else f"{type(self).__name__}({self.name!r}, impl={self.impl!r})"
+
+
+def kinematics(warp: warp_physics.WarpPhysics | None, model: mjx.Model, data: mjx.Data) -> mjx.Data:
+    """A reset's positions (`mjx.kinematics`; on MuJoCo Warp (`warp`) also the world-static geoms' poses)."""
+    return warp.kinematics(model, data) if warp else mjx.kinematics(model, data)
+
+
+def physics(warp: warp_physics.WarpPhysics | None, model: mjx.Model, data: mjx.Data) -> mjx.Data:
+    """One env step's physics: `scene.FRAME_SKIP` substeps, then the kinematics of the new qpos (on
+    MuJoCo Warp if `warp` is given, else on MJX's JAX impl)."""
+    if warp:
+        return warp.step(model, data)
+    data = jax.lax.fori_loop(0, scene.FRAME_SKIP, lambda _, d: mjx.step(model, d), data)
+    return mjx.kinematics(model, data)
 
 
 def initial_data(data0: mjx.Data, qpos: jax.Array, qvel: jax.Array, hand_init_pos: jax.Array) -> mjx.Data:

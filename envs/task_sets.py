@@ -316,15 +316,17 @@ def describe() -> list[tuple[str, str]]:
     return [(name, entry.description) for name, entry in _TASK_SETS.items()]
 
 
-# How a batch env steps several families: one physics call per family (`envs.VectorEnv`) or one per
-# union scene (`envs.union.UnionVectorEnv`: a GPU design, benchmarks/RESULTS.md §7).
-MIXED_STEPS: tuple[str, ...] = ("per-family", "union")
+# How a batch env steps several families: one physics call per family (`envs.VectorEnv`), one per
+# union scene of families that share a friction cone and table (`envs.union.UnionVectorEnv`), or one
+# per table with every family on the elliptic cone (`UnionVectorEnv(cone="elliptic")`); the unions are
+# a GPU design (benchmarks/RESULTS.md §7).
+MIXED_STEPS: tuple[str, ...] = ("per-family", "union", "union-elliptic")
 
 
 def with_impl(task_set: TaskSetLike, impl: str, mixed_step: str = "per-family") -> TaskSetLike:
     """`task_set` whose batch envs run on physics implementation `impl` (envs/impls.py), stepping several
-    families one physics call per family ("per-family": `envs.VectorEnv`) or per union scene ("union":
-    `envs.union.UnionVectorEnv`).
+    families one physics call per family ("per-family": `envs.VectorEnv`), per union scene ("union":
+    `envs.union.UnionVectorEnv`) or per union on the elliptic cone ("union-elliptic"; `MIXED_STEPS`).
 
     A `TaskSet` stepping `envs.VectorEnv`s gets `make_env = VectorEnv(..., impl=impl)` or
     `UnionVectorEnv(..., impl=impl)` ("auto" resolved; "jax" and "per-family" leave it as it is). A task
@@ -342,8 +344,8 @@ def with_impl(task_set: TaskSetLike, impl: str, mixed_step: str = "per-family") 
     name = getattr(task_set, "name", type(task_set).__name__)
     if impl == "warp" and own_envs:
         raise ValueError(f"impl='warp' is for the MJX task families' envs.VectorEnv; task set {name!r} builds envs of its own")
-    if mixed_step == "union" and own_envs:
-        raise ValueError(f"mixed_step='union' is for the MJX task families' envs.VectorEnv; task set {name!r} builds envs of its own")
+    if mixed_step != "per-family" and own_envs:
+        raise ValueError(f"mixed_step={mixed_step!r} is for the MJX task families' envs.VectorEnv; task set {name!r} builds envs of its own")
     resolved = impls.resolve(impl)
     if own_envs or (resolved == "jax" and mixed_step == "per-family"):
         return task_set
@@ -351,8 +353,10 @@ def with_impl(task_set: TaskSetLike, impl: str, mixed_step: str = "per-family") 
         impls.require_warp()
     from envs.union import UnionVectorEnv
 
-    env_class = UnionVectorEnv if mixed_step == "union" else VectorEnv
-    return dataclasses.replace(task_set, make_env=functools.partial(env_class, impl=resolved))
+    if mixed_step == "per-family":
+        return dataclasses.replace(task_set, make_env=functools.partial(VectorEnv, impl=resolved))
+    cone = {"union": None, "union-elliptic": "elliptic"}[mixed_step]
+    return dataclasses.replace(task_set, make_env=functools.partial(UnionVectorEnv, impl=resolved, cone=cone))
 
 
 def impl_of(task_set: TaskSetLike) -> str:
@@ -363,12 +367,14 @@ def impl_of(task_set: TaskSetLike) -> str:
 
 
 def mixed_step_of(task_set: TaskSetLike) -> str:
-    """How `task_set`'s batch envs step several families: "union" for a task set of
-    `with_impl(..., mixed_step="union")`, "per-family" otherwise."""
+    """How `task_set`'s batch envs step several families (`MIXED_STEPS`): "union" or "union-elliptic"
+    for a task set of `with_impl(..., mixed_step=...)`, "per-family" otherwise."""
     from envs.union import UnionVectorEnv
 
     make_env = getattr(task_set, "make_env", None)
-    return "union" if isinstance(make_env, functools.partial) and make_env.func is UnionVectorEnv else "per-family"
+    if not (isinstance(make_env, functools.partial) and make_env.func is UnionVectorEnv):
+        return "per-family"
+    return "union-elliptic" if make_env.keywords.get("cone") == "elliptic" else "union"
 
 
 def get(name: str, seed: int = 0, impl: str = "jax", mixed_step: str = "per-family") -> TaskSetLike:
@@ -377,7 +383,7 @@ def get(name: str, seed: int = 0, impl: str = "jax", mixed_step: str = "per-fami
     Built in: "ML1:<task>", "MT1:<task>" (<task> any registered family), "ML10", "MT10", "PAPER", "ML25",
     "MT25", "ML45", "MT50".
     `impl`: the physics of its batch envs, "jax", "warp" or "auto" (`with_impl`; envs/impls.py);
-    `mixed_step`: how they step several families, "per-family" or "union" (`with_impl`).
+    `mixed_step`: how they step several families, one of `MIXED_STEPS` (`with_impl`).
 
     Raises:
       ValueError: naming the allowed names for an unknown set, the known families for an unknown

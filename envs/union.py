@@ -14,8 +14,10 @@ by the env's family.
 
 What it costs and when it pays (benchmarks/RESULTS.md §7): under Warp on one H100 ML10's union steps
 200 envs in 5.6 ms against ~28 ms for ten family steps; from ~8 k envs on the family-by-family step
-is cheaper. Under MJX's JAX impl every env pays for every family's dofs and candidate pairs (29x a
-family's step per env on the CPU), so `UnionVectorEnv` is a GPU design; the CPU keeps `VectorEnv`.
+is cheaper (the upper bound of one union, every object in place). Under MJX's JAX impl every env pays
+for its union's dofs and candidate pairs (ML10's two unions: 2.5x a family's step per env on the CPU),
+so `UnionVectorEnv` is a GPU design and the CPU keeps `VectorEnv`; a ten-family program compiles 4-6x
+faster as unions, though.
 
 Fidelity: an env's own bodies move exactly as in its family's scene up to the solver's rounding (the
 other families' dofs are decoupled from them: no pair joins two families' bodies, and the parked ones
@@ -24,6 +26,10 @@ family's scene) placed into the union's layout. Families whose scenes differ in 
 friction cone, the table) cannot share a union: `scene_groups` splits a batch's families into groups
 that can, and `UnionVectorEnv` steps one union per group (ML10: the three cylinder families with the
 elliptic cone, the seven others with the pyramidal one: two physics calls per env step instead of ten).
+`UnionVectorEnv(..., cone="elliptic")` puts every family of a table on Meta-World's elliptic cone
+instead (ML10: one call; the pyramidal families' contacts then differ from their own scenes', as
+Meta-World's do: peg-insert-side's scripted expert drops to 80 % there, from >= 90 % in its own
+scene; tests/test_union.py).
 """
 
 from __future__ import annotations
@@ -42,8 +48,17 @@ from mujoco import mjx
 
 from envs import impls, registry, scene, vector, warp_physics
 from envs.core import ACTION_SIZE, OBS_SIZE, State, Task, sanitize_action
-from envs.sawyer import SawyerEnv, actuate, initial_data, reset_state, stepped_state
+from envs.sawyer import (
+    SawyerEnv,
+    actuate,
+    initial_data,
+    kinematics,
+    physics,
+    reset_state,
+    stepped_state,
+)
 
+UNION_CONES = ("pyramidal", "elliptic")  # MuJoCo's friction cones a union may be forced onto
 PARK_SPACING = 2.0  # m along +x between the parked copies of the families not in play (the mocap box ends at |x| = 0.5 m)
 
 _NAME = re.compile(r'\bname="([^"]+)"')
@@ -79,14 +94,17 @@ def union_spec(specs: Sequence[scene.SceneSpec], cone: str | None = None) -> sce
 
     Args:
       specs: the families' scenes, which must share a table and (unless `cone` is given) a friction cone.
-      cone: the union's friction cone instead of the families' shared one (benchmarks/union_scene_cost.py
-        prices a union of families with different cones; such a union changes some families' physics).
+      cone: the union's friction cone instead of the families' shared one ("elliptic": Meta-World's own,
+        which our per-family scenes keep for the cylinder families only, for MJX's speed; a union on it
+        changes the other families' contacts from their own scenes').
 
     Raises:
       ValueError: naming each family's option, for specs that differ in the table or the cone.
     """
     if not specs:
         raise ValueError("a union scene needs at least one family")
+    if cone not in (None, *UNION_CONES):
+        raise ValueError(f"cone must be None (the families' own) or one of {', '.join(map(repr, UNION_CONES))}; got {cone!r}")
     for option, values in (("table", [s.table for s in specs]), ("cone", [s.cone for s in specs])):
         if len(set(values)) > 1 and not (option == "cone" and cone is not None):
             listed = ", ".join(f"{s.name}: {v}" for s, v in zip(specs, values))
@@ -98,12 +116,14 @@ def union_spec(specs: Sequence[scene.SceneSpec], cone: str | None = None) -> sce
                            assets="".join(p.assets for p in parts), cone=cone or specs[0].cone)
 
 
-def scene_groups(family_names: Sequence[str]) -> tuple[tuple[str, ...], ...]:
-    """`family_names` split into the groups one union scene each can hold (same `scene_options`), in
-    the order of each group's first family, each group in the given order."""
-    groups: dict[tuple[str, str], list[str]] = {}
+def scene_groups(family_names: Sequence[str], cone: str | None = None) -> tuple[tuple[str, ...], ...]:
+    """`family_names` split into the groups one union scene each can hold (same `scene_options`; with
+    `cone` given, the same table only), in the order of each group's first family, each group in the
+    given order."""
+    groups: dict[tuple[str, ...], list[str]] = {}
     for name in family_names:
-        groups.setdefault(scene_options(registry.make(name).scene_spec()), []).append(name)
+        table, own_cone = scene_options(registry.make(name).scene_spec())
+        groups.setdefault((table,) if cone else (table, own_cone), []).append(name)
     return tuple(tuple(g) for g in groups.values())
 
 
@@ -124,15 +144,13 @@ def robot_size(model: mujoco.MjModel) -> tuple[int, int]:
     return (int(model.jnt_qposadr[j]), int(model.jnt_dofadr[j])) if j < model.njnt else (model.nq, model.nv)
 
 
-_QPOS_WIDTH = {mujoco.mjtJoint.mjJNT_FREE: 7, mujoco.mjtJoint.mjJNT_BALL: 4}  # 1 for hinges and slides
-
-
 class UnionEnv:
     """Task families `family_names` in one union scene: the `TaskEnv` API (`reset(rng, task)`,
     `step(state, action)`, jit and vmap) for a task of any of them, one physics call per step.
 
     Each env's family is its `task.family` (`envs.task_names()` index); a task of a family outside the
-    union gives NaN observations and rewards. `members[i]` is family i's `SawyerEnv` bound to the union
+    union gives NaN observations and rewards. `cone`: the union's friction cone if not the families'
+    shared one (`union_spec`). `members[i]` is family i's `SawyerEnv` bound to the union
     scene (with the other families parked): on its own it resets and steps that family in the union.
 
     Raises:
@@ -143,7 +161,7 @@ class UnionEnv:
     observation_size = OBS_SIZE
     action_size = ACTION_SIZE
 
-    def __init__(self, family_names: Sequence[str], impl: str = "jax") -> None:
+    def __init__(self, family_names: Sequence[str], impl: str = "jax", cone: str | None = None) -> None:
         names = tuple(registry.check_name(n) for n in ([family_names] if isinstance(family_names, str) else family_names))
         if len(set(names)) != len(names):
             raise ValueError(f"a union scene holds each family once; got {list(names)}")
@@ -155,7 +173,7 @@ class UnionEnv:
         if len(set(lengths.values())) != 1:
             raise ValueError(f"the families of one union scene must share an episode length; got {lengths}")
         self.family_names, self.impl, self.episode_length = names, impl, own[0].episode_length
-        spec = union_spec([env.scene_spec() for env in own])
+        spec = union_spec([env.scene_spec() for env in own], cone)
         self.mj_model = scene.build_model(spec)
         self._warp = warp_physics.WarpPhysics(spec.name, self.mj_model) if impl == "warp" else None
         self.mjx_model = self._warp.model if self._warp else mjx.put_model(self.mj_model)
@@ -182,9 +200,9 @@ class UnionEnv:
                 body = int(model.jnt_bodyid[j])
                 union_joint = union.body_jntadr[body + offset] + j - model.body_jntadr[body]
                 src, dst = model.jnt_qposadr[j], union.jnt_qposadr[union_joint]
-                width = _QPOS_WIDTH.get(mujoco.mjtJoint(model.jnt_type[j]), 1)
+                width = (model.jnt_qposadr[j + 1] if j + 1 < model.njnt else model.nq) - src
                 qpos[dst : dst + width] = env.settled.qpos[src : src + width]
-                if width == 7:  # a free object: parked by its position
+                if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE:  # a free object: parked by its position
                     qpos[dst : dst + 3] += shift
             for b in range(base, model.nbody):
                 if model.body_parentid[b] == 0:  # a top-level task body: parked with everything below it
@@ -224,7 +242,7 @@ class UnionEnv:
         qpos, qvel, body_pos = self._select(member, [s[:3] for s in starts])
         episodes = tuple(s[3] for s in starts)
         data = initial_data(self._data0, qpos, qvel, self._hand_init[member])
-        data = self._warp.kinematics(self._model(body_pos), data) if self._warp else mjx.kinematics(self._model(body_pos), data)
+        data = kinematics(self._warp, self._model(body_pos), data)
         frame, obs = self._select(member, [m.first_observation(data, e, task) for m, e in zip(self.members, episodes)])
         return reset_state(data, frame, jnp.where(valid, obs, jnp.nan), body_pos, episodes, task)
 
@@ -234,18 +252,15 @@ class UnionEnv:
         member, valid = self._member_index(state.info["task"])
         data = actuate(state.data, action, self._mocap_low[member])
         model = self._model(state.info["body_pos"])
-        if self._warp:
-            data = self._warp.step(model, data)
-        else:
-            data = jax.lax.fori_loop(0, scene.FRAME_SKIP, lambda _, d: mjx.step(model, d), data)
-            data = mjx.kinematics(model, data)
+        data = physics(self._warp, model, data)
         outputs = [m.observe(data, state, action, e) for m, e in zip(self.members, state.info["episode"])]
         frame, obs, reward, success = self._select(member, outputs)
         nan = jnp.where(valid, 0.0, jnp.nan)
         return stepped_state(state, data, frame, obs + nan, reward + nan, success, self.episode_length)
 
     def __repr__(self) -> str:
-        return f"UnionEnv({list(self.family_names)!r}, impl={self.impl!r})"
+        cone = "elliptic" if self.mj_model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC else "pyramidal"
+        return f"UnionEnv({list(self.family_names)!r}, impl={self.impl!r}, cone={cone!r})"
 
 
 class UnionVectorEnv:
@@ -255,7 +270,9 @@ class UnionVectorEnv:
     Same API and State fields as `VectorEnv` (`obs` (B, 39), `reward`, `done`, `info["success"]`,
     `truncation`, `steps`; `data` holds each union's batched State). Each env's family is its task's
     `family`, so the tasks must come in the layout (as `TaskSet.sample` gives them).
-    `impl`: "jax", "warp" or "auto" (envs/impls.py); a GPU design (module docstring).
+    `impl`: "jax", "warp" or "auto" (envs/impls.py); a GPU design (module docstring). `cone`: None
+    (one union per cone and table) or a cone every union uses (one union per table: ML10 in one call,
+    its seven pyramidal families on the elliptic cone, as in Meta-World).
 
     Raises:
       ValueError: as `VectorEnv` (unknown families, group_size < 1, unequal episode lengths) and for
@@ -265,13 +282,14 @@ class UnionVectorEnv:
     observation_size = OBS_SIZE
     action_size = ACTION_SIZE
 
-    def __init__(self, family_names: Sequence[str], group_size: int, impl: str = "jax") -> None:
+    def __init__(self, family_names: Sequence[str], group_size: int, impl: str = "jax", cone: str | None = None) -> None:
         self.family_names = vector.check_batch(family_names, group_size)
         if len(set(self.family_names)) != len(self.family_names):
             raise ValueError(f"a UnionVectorEnv steps each family once; got {list(self.family_names)}")
         self.group_size = group_size
         self.batch_size = len(self.family_names) * group_size
-        self.unions = tuple(UnionEnv(group, impl) for group in scene_groups(self.family_names))
+        self.cone = cone
+        self.unions = tuple(UnionEnv(group, impl, cone) for group in scene_groups(self.family_names, cone))
         self.impl: str = self.unions[0].impl
         self.episode_length: int = self.unions[0].episode_length
         slot = {name: i for i, name in enumerate(self.family_names)}
@@ -297,4 +315,5 @@ class UnionVectorEnv:
         return self.combine(tuple(jax.vmap(u.step)(s, actions[rows]) for u, s, rows in zip(self.unions, state.data, self._rows)))
 
     def __repr__(self) -> str:
-        return f"UnionVectorEnv({list(self.family_names)!r}, {self.group_size}, impl={self.impl!r})"
+        cone = f", cone={self.cone!r}" if self.cone else ""
+        return f"UnionVectorEnv({list(self.family_names)!r}, {self.group_size}, impl={self.impl!r}{cone})"

@@ -93,7 +93,7 @@ class EvalConfig:
       impl: the envs' physics: "jax" (MJX), "warp" (MuJoCo Warp; needs `pip install
         'mjx_maml[warp]'`) or "auto" ("warp" on a GPU where warp-lang is installed, else "jax"),
         whichever the run trained on (envs/impls.py).
-      mixed_step: how the batch envs step several families, "per-family" or "union" (as
+      mixed_step: how the batch envs step several families, "per-family", "union" or "union-elliptic" (as
         `TrainConfig.mixed_step`), whichever the run trained with.
       compile_cache: JAX's persistent compilation cache directory, so a re-evaluation of the same
         shapes skips MJX's minutes-long CPU compiles; "default": $MJX_MAML_JAX_CACHE or

@@ -78,7 +78,7 @@ def load_run(run_dir: Path, step: int = 0, impl: str = "jax", mixed_step: str = 
 
     `impl`: the physics of the task set's envs ("jax", "warp" or "auto"; envs/impls.py), whichever the
     run was trained on (the policy does not depend on it); `mixed_step`: how its batch envs step several
-    families, "per-family" or "union" (`envs.task_sets.with_impl`), whichever the run was trained with.
+    families, one of `envs.task_sets.MIXED_STEPS`, whichever the run was trained with.
 
     Raises:
       ValueError: naming the run dir, config file or checkpoint that is missing, unreadable or corrupt

@@ -106,9 +106,11 @@ class TrainConfig:
         'mjx_maml[warp]'`) or "auto" ("warp" on a GPU where warp-lang is installed, else "jax"; a
         --resume keeps the saved run's). config.json records the one used (envs/impls.py).
       mixed_step: how a batch of several families is stepped: "per-family" (one physics call per
-        family, `envs.VectorEnv`) or "union" (one per union scene, `envs.union.UnionVectorEnv`: for the
-        GPU under "warp", where ML10's ten family steps per env step are launch-bound;
-        benchmarks/RESULTS.md §7). One family steps the same either way, up to the solver's rounding.
+        family, `envs.VectorEnv`), "union" (one per union scene of the families that share a friction
+        cone and table, `envs.union.UnionVectorEnv`; a family steps as in its own scene, up to the
+        solver's rounding) or "union-elliptic" (one per table, every family on Meta-World's elliptic
+        cone; peg-insert-side's scripted expert drops to 80 % there). The unions are for the GPU under "warp", where ML10's ten family steps per env step
+        are launch-bound (benchmarks/RESULTS.md §7).
       maml: MAML-PPO's hyper-parameters.
     """
 

@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import json
 
-import envs
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from test_fidelity import DATA, POLICIES
+
+import envs
 from envs import scene, union
 from envs.task_sets import ML10_TRAIN
-from test_fidelity import DATA, POLICIES
 
 # Two elliptic-cone cylinder families and two pyramidal fixture families: two union scenes.
 MIXED = ("reach-v3", "handle-pull-v3", "push-v3", "drawer-close-v3")
@@ -25,13 +26,16 @@ def random_actions(steps: int, batch: int, seed: int = 0) -> np.ndarray:
 def test_scene_groups_split_families_by_cone_and_table():
     names = ("reach-v3", "sweep-into-v3", "door-open-v3", "push-v3", "handle-pull-v3")
     assert union.scene_groups(names) == (("reach-v3", "push-v3"), ("sweep-into-v3",), ("door-open-v3", "handle-pull-v3"))
+    assert union.scene_groups(names, cone="elliptic") == (("reach-v3", "door-open-v3", "push-v3", "handle-pull-v3"), ("sweep-into-v3",))
 
 
 def test_union_spec_refuses_families_with_different_cones_naming_them():
     specs = [envs.make(n).scene_spec() for n in ("reach-v3", "drawer-close-v3")]
     with pytest.raises(ValueError, match=r"share the cone; got reach-v3: elliptic, drawer-close-v3: pyramidal"):
         union.union_spec(specs)
-    assert union.union_spec(specs, cone="elliptic").cone == "elliptic"  # what union_scene_cost.py prices
+    assert union.union_spec(specs, cone="elliptic").cone == "elliptic"  # mixed_step "union-elliptic"
+    with pytest.raises(ValueError, match="cone must be None .* or one of 'pyramidal', 'elliptic'; got 'round'"):
+        union.union_spec(specs, cone="round")
 
 
 @pytest.mark.parametrize(
@@ -43,7 +47,7 @@ def test_union_spec_refuses_families_with_different_cones_naming_them():
         (lambda: union.UnionEnv(("reach-v3",), impl="cuda"), "cuda"),
         (lambda: union.UnionVectorEnv(("reach-v3",), 0), "group_size must be >= 1; got 0"),
         (lambda: union.UnionVectorEnv(("reach-v3", "push-v3", "reach-v3"), 1), "each family once"),
-        (lambda: envs.task_sets.get("ML10", mixed_step="joint"), r"mixed_step must be one of 'per-family', 'union'; got 'joint'"),
+        (lambda: envs.task_sets.get("ML10", mixed_step="joint"), r"mixed_step must be one of 'per-family', 'union', 'union-elliptic'; got 'joint'"),
     ],
 )
 def test_bad_union_options_raise_naming_the_value(call, message):
@@ -54,12 +58,15 @@ def test_bad_union_options_raise_naming_the_value(call, message):
 def test_train_config_validates_mixed_step():
     from mjx_maml.train import TrainConfig
 
-    with pytest.raises(ValueError, match="mixed_step must be one of 'per-family', 'union'; got 'joint'"):
+    with pytest.raises(ValueError, match="mixed_step must be one of 'per-family', 'union', 'union-elliptic'; got 'joint'"):
         TrainConfig(mixed_step="joint")
     task_set = envs.task_sets.get("ML10", impl="jax", mixed_step="union")
     assert envs.task_sets.mixed_step_of(task_set) == "union"
     assert isinstance(task_set.make_env(("reach-v3", "push-v3"), 1), union.UnionVectorEnv)
     assert envs.task_sets.mixed_step_of(envs.task_sets.get("ML10")) == "per-family"
+    elliptic = envs.task_sets.get("ML10", impl="jax", mixed_step="union-elliptic")
+    assert envs.task_sets.mixed_step_of(elliptic) == "union-elliptic"
+    assert len(elliptic.make_env(elliptic.train_families, 1).unions) == 1  # ML10's families share the basic table
 
 
 def test_union_places_each_family_as_its_scene_and_parks_the_others():
@@ -103,20 +110,26 @@ def test_union_vector_env_steps_a_mixed_batch_as_vector_env_does():
         np.testing.assert_array_equal(a.info["steps"], t + 1)
 
 
-ML10_GROUPS = union.scene_groups(ML10_TRAIN)
+def group_of(name: str, cone: str | None) -> tuple[str, ...]:
+    return next(g for g in union.scene_groups(ML10_TRAIN, cone) if name in g)
 
 
-def group_of(name: str) -> tuple[str, ...]:
-    return next(g for g in ML10_GROUPS if name in g)
+# On the elliptic cone (pairs of condim 3) the peg slips: its expert succeeds on 80 % of the 20 variants
+# (its own pyramidal scene: >= 90 %; Meta-World 95 %), so `union-elliptic` moves this family's fidelity.
+ELLIPTIC_MISSES = {"peg-insert-side-v3": "the expert reaches 80 % of the variants on the elliptic cone (benchmarks/RESULTS.md §7)"}
+EXPERT_CASES = [(name, None) for name in ML10_TRAIN] + [
+    pytest.param(name, "elliptic", marks=pytest.mark.xfail(strict=True, reason=ELLIPTIC_MISSES[name])) if name in ELLIPTIC_MISSES
+    else (name, "elliptic") for name in ML10_TRAIN]
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ML10_TRAIN)
-def test_scripted_policy_succeeds_on_90_percent_in_ml10s_union_scene(name):
-    """Meta-World's expert on 20 variants of each ML10 family, stepped in ML10's union scene of its group."""
+@pytest.mark.parametrize(("name", "cone"), EXPERT_CASES)
+def test_scripted_policy_succeeds_on_90_percent_in_ml10s_union_scene(name, cone):
+    """Meta-World's expert on 20 variants of each ML10 family, stepped in ML10's union scene of its group
+    (`cone` None: the families' own cones, two unions; "elliptic": one union, `--mixed-step union-elliptic`)."""
     import metaworld.policies
 
-    env = union.UnionEnv(group_of(name))
+    env = union.UnionEnv(group_of(name, cone), cone=cone)
     policy = getattr(metaworld.policies, POLICIES[name])()
     tasks = envs.sample_tasks(jax.random.PRNGKey(0), name, 20, goal_observable=True)
     state = jax.jit(jax.vmap(env.reset))(jax.random.split(jax.random.PRNGKey(1), 20), tasks)
