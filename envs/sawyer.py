@@ -25,14 +25,7 @@ import numpy as np
 from mujoco import mjx
 
 from envs import impls, scene, warp_physics
-from envs.core import (
-    ACTION_SIZE,
-    EPISODE_LENGTH,
-    OBS_SIZE,
-    State,
-    Task,
-    sanitize_action,
-)
+from envs.core import ACTION_SIZE, EPISODE_LENGTH, OBS_SIZE, State, Task, sanitize_action
 
 ACTION_SCALE = 0.01  # m of mocap motion per unit action
 MOCAP_LOW = np.array([-0.5, 0.40, 0.05])

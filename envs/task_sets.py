@@ -323,6 +323,12 @@ def describe() -> list[tuple[str, str]]:
 MIXED_STEPS: tuple[str, ...] = ("per-family", "union", "union-elliptic")
 
 
+def check_mixed_step(mixed_step: str) -> None:
+    """Raises ValueError naming `mixed_step` and `MIXED_STEPS` if it is not one of them."""
+    if mixed_step not in MIXED_STEPS:
+        raise ValueError(f"mixed_step must be one of {', '.join(map(repr, MIXED_STEPS))}; got {mixed_step!r}")
+
+
 def with_impl(task_set: TaskSetLike, impl: str, mixed_step: str = "per-family") -> TaskSetLike:
     """`task_set` whose batch envs run on physics implementation `impl` (envs/impls.py), stepping several
     families one physics call per family ("per-family": `envs.VectorEnv`), per union scene ("union":
@@ -338,8 +344,7 @@ def with_impl(task_set: TaskSetLike, impl: str, mixed_step: str = "per-family") 
         `envs.VectorEnv`s.
     """
     impls.check(impl)
-    if mixed_step not in MIXED_STEPS:
-        raise ValueError(f"mixed_step must be one of {', '.join(map(repr, MIXED_STEPS))}; got {mixed_step!r}")
+    check_mixed_step(mixed_step)
     own_envs = not (isinstance(task_set, TaskSet) and task_set.make_env is VectorEnv)
     name = getattr(task_set, "name", type(task_set).__name__)
     if impl == "warp" and own_envs:
@@ -393,8 +398,7 @@ def get(name: str, seed: int = 0, impl: str = "jax", mixed_step: str = "per-fami
       ImportError: impl="warp" where warp-lang is missing (naming `pip install 'mjx_maml[warp]'`).
     """
     impls.check(impl)
-    if mixed_step not in MIXED_STEPS:
-        raise ValueError(f"mixed_step must be one of {', '.join(map(repr, MIXED_STEPS))}; got {mixed_step!r}")
+    check_mixed_step(mixed_step)
     if name in _TASK_SETS:
         entry, args = _TASK_SETS[name], (seed,)
     elif (pattern := _pattern_of(name)) is not None:

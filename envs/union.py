@@ -162,16 +162,13 @@ class UnionEnv:
     action_size = ACTION_SIZE
 
     def __init__(self, family_names: Sequence[str], impl: str = "jax", cone: str | None = None) -> None:
-        names = tuple(registry.check_name(n) for n in ([family_names] if isinstance(family_names, str) else family_names))
+        names = vector.check_batch(family_names, 1)  # known families of one episode length
         if len(set(names)) != len(names):
             raise ValueError(f"a union scene holds each family once; got {list(names)}")
         impl = impls.resolve(impls.check(impl))
         if impl == "warp":
             impls.require_warp()
         own = [registry.make(n) for n in names]  # each family in its own scene (jax impl: specs, settle)
-        lengths = {env.name: env.episode_length for env in own}
-        if len(set(lengths.values())) != 1:
-            raise ValueError(f"the families of one union scene must share an episode length; got {lengths}")
         self.family_names, self.impl, self.episode_length = names, impl, own[0].episode_length
         spec = union_spec([env.scene_spec() for env in own], cone)
         self.mj_model = scene.build_model(spec)
