@@ -227,10 +227,16 @@ class FamilyModel:
     """A compiled scene seen through one family's names: `body`, `geom`, `site` and `joint` look `prefix +
     name` up first, then `name` (the robot's and the table's, which no family prefixes); every other
     attribute is the `mujoco.MjModel`'s. Lets a task's code, which names its own bodies, run unchanged
-    on a scene that holds other families' bodies too (envs/union.py)."""
+    on a scene that holds other families' bodies too (envs/union.py). Task code that runs MuJoCo on the
+    host passes `compiled(model)` to it and finds ids through the FamilyModel, not through `MjData`'s names."""
 
     def __init__(self, model: mujoco.MjModel, prefix: str) -> None:
         self._model, self.prefix = model, prefix
+
+    @property
+    def compiled(self) -> mujoco.MjModel:
+        """The `mujoco.MjModel` itself (for `mujoco.MjData`, `mujoco.mj_kinematics`, ...)."""
+        return self._model
 
     def __getattr__(self, attr: str):
         return getattr(self._model, attr)
@@ -251,6 +257,11 @@ class FamilyModel:
 
     def joint(self, name):
         return self._find(mujoco.mjtObj.mjOBJ_JOINT, "joint", name)
+
+
+def compiled(model: mujoco.MjModel | FamilyModel) -> mujoco.MjModel:
+    """The `mujoco.MjModel` of a task's `mj_model` (a `FamilyModel` in a union scene)."""
+    return model.compiled if isinstance(model, FamilyModel) else model
 
 
 MOCAP_QUAT = np.array([1.0, 0.0, 1.0, 0.0]) / np.sqrt(2.0)  # Meta-World forces (1, 0, 1, 0), normalised

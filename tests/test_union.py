@@ -87,6 +87,21 @@ def test_union_places_each_family_as_its_scene_and_parks_the_others():
                 assert (x > union.PARK_SPACING - 0.5).all(), (name, other, x)
 
 
+def test_every_family_resets_in_its_union_as_in_its_own_scene():
+    """All registered families in MT50's unions (one per cone and table: three): each family's reset
+    observation equals its own scene's (~1.5 min of reset compiles on the 2-core CPU)."""
+    names = envs.task_names()
+    groups = union.scene_groups(names)
+    assert sorted(n for g in groups for n in g) == sorted(names)
+    keys = jax.random.split(jax.random.PRNGKey(0), 2)
+    for group in groups:
+        reset = jax.jit(jax.vmap(union.UnionEnv(group).reset))
+        for name in group:
+            tasks = envs.sample_tasks(jax.random.PRNGKey(1), name, 2, goal_observable=True)
+            np.testing.assert_allclose(reset(keys, tasks).obs, jax.vmap(envs.make(name).reset)(keys, tasks).obs,
+                                       atol=1e-6, err_msg=name)
+
+
 def test_a_task_of_a_family_outside_the_union_observes_nan():
     env = union.UnionEnv(("reach-v3", "push-v3"))
     task = jax.tree.map(lambda a: a[0], envs.sample_tasks(jax.random.PRNGKey(0), "drawer-close-v3", 1))

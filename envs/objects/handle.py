@@ -54,10 +54,11 @@ class HandleEnv(SawyerEnv):
 
     @functools.lru_cache(maxsize=None)
     def _site_offset(self, site: str, q: float) -> np.ndarray:
-        data = mujoco.MjData(self.mj_model)
+        model = scene.compiled(self.mj_model)
+        data = mujoco.MjData(model)
         data.qpos[self.qpos_address("handle_slide")] = q
-        mujoco.mj_kinematics(self.mj_model, data)
-        return data.site(site).xpos - data.body("box").xpos
+        mujoco.mj_kinematics(model, data)
+        return data.site_xpos[self.mj_model.site(site).id] - data.xpos[self.mj_model.body("box").id]
 
     def site_offset(self, site: str, q: float) -> jnp.ndarray:
         """(3,) world offset of `site` from the housing's origin with the handle at q (host constant)."""
