@@ -88,9 +88,10 @@ def test_union_places_each_family_as_its_scene_and_parks_the_others():
 
 
 def test_every_family_resets_in_its_union_as_in_its_own_scene():
-    """All registered families in MT50's unions (one per cone and table: three): each family's reset
-    observation equals its own scene's (~1.5 min of reset compiles on the 2-core CPU)."""
-    names = envs.task_names()
+    """Meta-World's 50 families in MT50's unions (one per cone and table: three): each family's reset
+    observation equals its own scene's (~1.5 min of reset compiles on the 2-core CPU). (The built-in
+    ones: other test modules register families of their own.)"""
+    names = envs.TASK_NAMES
     groups = union.scene_groups(names)
     assert sorted(n for g in groups for n in g) == sorted(names)
     keys = jax.random.split(jax.random.PRNGKey(0), 2)
