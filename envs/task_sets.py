@@ -28,6 +28,7 @@ import numpy as np
 
 from envs import impls, layout, registry
 from envs.core import BatchEnv, Task
+from envs.union import UnionVectorEnv
 from envs.vector import VectorEnv
 
 N_GOALS = 50  # task variants per env class in every Meta-World benchmark
@@ -356,8 +357,6 @@ def with_impl(task_set: TaskSetLike, impl: str, mixed_step: str = "per-family") 
         return task_set
     if resolved == "warp":
         impls.require_warp()
-    from envs.union import UnionVectorEnv
-
     if mixed_step == "per-family":
         return dataclasses.replace(task_set, make_env=functools.partial(VectorEnv, impl=resolved))
     cone = {"union": None, "union-elliptic": "elliptic"}[mixed_step]
@@ -374,8 +373,6 @@ def impl_of(task_set: TaskSetLike) -> str:
 def mixed_step_of(task_set: TaskSetLike) -> str:
     """How `task_set`'s batch envs step several families (`MIXED_STEPS`): "union" or "union-elliptic"
     for a task set of `with_impl(..., mixed_step=...)`, "per-family" otherwise."""
-    from envs.union import UnionVectorEnv
-
     make_env = getattr(task_set, "make_env", None)
     if not (isinstance(make_env, functools.partial) and make_env.func is UnionVectorEnv):
         return "per-family"

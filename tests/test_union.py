@@ -23,6 +23,17 @@ def random_actions(steps: int, batch: int, seed: int = 0) -> np.ndarray:
     return np.random.default_rng(seed).uniform(-1, 1, (steps, batch, 4)).astype(np.float32)
 
 
+def lockstep(ours, theirs, tasks, steps: int):
+    """Resets two batch envs on `tasks` (checking their reset observations agree), then steps both with
+    the same random actions, yielding (step index, our state, their state) after each step."""
+    a, b = jax.jit(ours.reset)(jax.random.PRNGKey(1), tasks), jax.jit(theirs.reset)(jax.random.PRNGKey(1), tasks)
+    np.testing.assert_allclose(a.obs, b.obs, atol=1e-6)
+    step_a, step_b = jax.jit(ours.step), jax.jit(theirs.step)
+    for t, actions in enumerate(random_actions(steps, ours.batch_size)):
+        a, b = step_a(a, actions), step_b(b, actions)
+        yield t, a, b
+
+
 def test_scene_groups_split_families_by_cone_and_table():
     names = ("reach-v3", "sweep-into-v3", "door-open-v3", "push-v3", "handle-pull-v3")
     assert union.scene_groups(names) == (("reach-v3", "push-v3"), ("sweep-into-v3",), ("door-open-v3", "handle-pull-v3"))
@@ -115,11 +126,7 @@ def test_union_vector_env_steps_a_mixed_batch_as_vector_env_does():
     ours, theirs = union.UnionVectorEnv(MIXED, GROUP), envs.VectorEnv(MIXED, GROUP)
     assert [u.family_names for u in ours.unions] == [("reach-v3", "push-v3"), ("handle-pull-v3", "drawer-close-v3")]
     tasks = envs.sample_tasks(jax.random.PRNGKey(0), MIXED, GROUP)
-    a, b = jax.jit(ours.reset)(jax.random.PRNGKey(1), tasks), jax.jit(theirs.reset)(jax.random.PRNGKey(1), tasks)
-    np.testing.assert_allclose(a.obs, b.obs, atol=1e-6)
-    step_a, step_b = jax.jit(ours.step), jax.jit(theirs.step)
-    for t, actions in enumerate(random_actions(40, ours.batch_size)):
-        a, b = step_a(a, actions), step_b(b, actions)
+    for t, a, b in lockstep(ours, theirs, tasks, 40):
         np.testing.assert_allclose(a.obs, b.obs, atol=1e-4, err_msg=f"step {t}")
         np.testing.assert_allclose(a.reward, b.reward, atol=1e-3, err_msg=f"step {t}")
         np.testing.assert_array_equal(a.info["success"], b.info["success"])
@@ -166,11 +173,7 @@ def test_ml10_union_steps_every_family_as_its_own_scene():
     """ML10's ten families, two envs each: the union step against one scene per family over 100 random steps."""
     ours, theirs = union.UnionVectorEnv(ML10_TRAIN, GROUP), envs.VectorEnv(ML10_TRAIN, GROUP)
     tasks = envs.task_sets.get("ML10").sample(jax.random.PRNGKey(0), "train", GROUP)
-    a, b = jax.jit(ours.reset)(jax.random.PRNGKey(1), tasks), jax.jit(theirs.reset)(jax.random.PRNGKey(1), tasks)
-    np.testing.assert_allclose(a.obs, b.obs, atol=1e-6)
-    step_a, step_b = jax.jit(ours.step), jax.jit(theirs.step)
-    for t, actions in enumerate(random_actions(100, ours.batch_size)):
-        a, b = step_a(a, actions), step_b(b, actions)
+    for t, a, b in lockstep(ours, theirs, tasks, 100):
         np.testing.assert_allclose(a.obs, b.obs, atol=1e-3, err_msg=f"step {t}")
         np.testing.assert_allclose(a.reward, b.reward, atol=1e-2, err_msg=f"step {t}")
 
