@@ -21,7 +21,8 @@
 # union-step: the union step itself (envs/union.py, `--mixed-step union`: one physics call per union
 #   scene, ML10's two scene groups; `union-elliptic`: one, every family on the elliptic cone) against
 #   the family-by-family step, under warp: the ten-family ML10-size meta-iteration the three ways, and
-#   mixed:ML10 at 2 000 / 32 768 / 131 072 envs the three ways.
+#   mixed:ML10 at 2 000 / 32 768 envs the three ways (a union step costs ~8.7x a family's per env at
+#   8 192 envs, so larger batches belong to the family-by-family step and would not fit one call).
 # Compiled first, timed one after another (gpu_session.sh WARM=1).
 set -u
 out=${OUT:?OUT must name the results folder}
@@ -57,7 +58,7 @@ case "${1:-single}" in
     ) ;;
   union-step)
     iteration="python3 benchmarks/meta_iteration.py --size ml10 --families ML10 --repeats 2 --skip-pieces --impl warp"
-    mixed="python3 benchmarks/env_throughput.py --tasks mixed:ML10 --steps 50 --repeats 2 --impl warp --batch-sizes 2000,32768,131072"
+    mixed="python3 benchmarks/env_throughput.py --tasks mixed:ML10 --steps 50 --repeats 2 --impl warp --batch-sizes 2000,32768"
     commands=(
       "$iteration --mixed-step union --out $out/ml10size_ml10_warp_union.json"
       "$iteration --mixed-step union-elliptic --out $out/ml10size_ml10_warp_union_elliptic.json"

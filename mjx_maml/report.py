@@ -128,20 +128,26 @@ def adaptation_figure(result: dict) -> plt.Figure:
 
 
 def read_metrics(path: Path) -> list[dict]:
-    return [json.loads(line) for line in Path(path).read_text().splitlines() if line.strip()]
+    """The records of a run's metrics.jsonl; [] where the run dir has none (e.g. checkpoints copied alone)."""
+    path = Path(path)
+    if not path.is_file():
+        return []
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
 
 
 def learning_curve_figure(result: dict, metrics: list[dict]) -> plt.Figure:
     """Fig. 4: return and success % vs env steps (log x), moving average of SMOOTHING_WINDOW points.
 
     Lines per axes, in order: MAML-PPO meta-training post-adaptation (all meta-training tasks' env
-    steps), then PPO from scratch on the meta-test variants (env steps per variant), if evaluated.
+    steps), if `metrics` has records, then PPO from scratch on the meta-test variants (env steps per
+    variant), if evaluated.
     """
     fig, axes = plt.subplots(1, 2, figsize=(10, 4), squeeze=False)
     steps = np.array([m["env_steps"] for m in metrics], np.float64)
     for ax, (key, scale, ylabel) in zip(axes[0], (("return", 1.0, "return"), ("success", 100.0, "success %"))):
-        ax.plot(steps, moving_average(np.array([m[f"post_{key}"] for m in metrics]) * scale, SMOOTHING_WINDOW),
-                label="MAML-PPO (meta-training, post-adaptation)")
+        if metrics:
+            ax.plot(steps, moving_average(np.array([m[f"post_{key}"] for m in metrics]) * scale, SMOOTHING_WINDOW),
+                    label="MAML-PPO (meta-training, post-adaptation)")
         if "ppo" in result:
             curve = result["ppo"]["training"]
             ax.plot(np.array(curve["env_steps"], np.float64),
@@ -156,14 +162,18 @@ def learning_curve_figure(result: dict, metrics: list[dict]) -> plt.Figure:
 
 def write_report(result: dict, metrics_path: Path, out_dir: Path, figures: bool = True) -> list[Path]:
     """Writes table.md and, if `figures`, adaptation.png (Fig. 3) and learning_curves.png (Fig. 4) into
-    out_dir, each atomically (`mjx_maml.outputs.atomic_path`); returns their paths."""
+    out_dir, each atomically (`mjx_maml.outputs.atomic_path`); returns their paths. Fig. 4 is left out
+    when it would have no line: no metrics.jsonl at `metrics_path` and no PPO baseline."""
     out_dir.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out_dir / "table.md", report_markdown(result))
     if not figures:
         return [out_dir / "table.md"]
-    paths = [out_dir / "adaptation.png", out_dir / "learning_curves.png"]
-    for path, fig in zip(paths, (adaptation_figure(result), learning_curve_figure(result, read_metrics(metrics_path)))):
+    metrics = read_metrics(metrics_path)
+    drawn = [(out_dir / "adaptation.png", adaptation_figure(result))]
+    if metrics or "ppo" in result:
+        drawn.append((out_dir / "learning_curves.png", learning_curve_figure(result, metrics)))
+    for path, fig in drawn:
         with atomic_path(path) as tmp:
             fig.savefig(tmp, dpi=100)
         plt.close(fig)
-    return [out_dir / "table.md", *paths]
+    return [out_dir / "table.md", *(path for path, _ in drawn)]

@@ -134,6 +134,20 @@ def test_ppo_baseline_on_fewer_variants(run_dir, tmp_path):
     assert all(e["n"] == 3 for e in result["maml"]["success"]["reach"])
 
 
+def test_run_dir_without_metrics_is_evaluated(run_dir, tmp_path):
+    """A run dir holding only config.json and checkpoints/ (copied without its metrics.jsonl) is
+    evaluated in full; Fig. 4, with neither training metrics nor a baseline to draw, is left out."""
+    bare = tmp_path / "bare"
+    bare.mkdir()
+    shutil.copy(run_dir / "config.json", bare)
+    shutil.copytree(run_dir / "checkpoints", bare / "checkpoints")
+    out = tmp_path / "out"
+    evaluate.main(["--run-dir", str(bare), "--out-dir", str(out), *EVAL_ARGS, "--no-baseline"])
+    assert sorted(p.name for p in out.iterdir()) == ["adaptation.png", "eval.json", "table.md"]
+    assert json.loads((out / "eval.json").read_text())["complete"]
+    assert report.read_metrics(bare / "metrics.jsonl") == []
+
+
 def test_train_split_adapts_on_the_training_variants(run_dir, tmp_path):
     """--split train plans the run's training families and their variants (drawn as training samples
     them, not the test split's), and eval.json's rows are those families."""
