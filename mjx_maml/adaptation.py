@@ -26,8 +26,8 @@ from envs.core import BatchEnv
 from mjx_maml.rollout import Trajectory, rollout
 from mjx_maml.updates import Update
 
-# (obs (E, T, O), reward (E, T)) -> adv (E, T), one task.
-AdvantageFn = Callable[[jax.Array, jax.Array], jax.Array]
+# (obs (E, T, O), reward (E, T), success (E, T)) -> adv (E, T), one task.
+AdvantageFn = Callable[[jax.Array, jax.Array, jax.Array], jax.Array]
 
 
 @struct.dataclass
@@ -93,7 +93,7 @@ def fresh_update(
     """
     n_tasks = jax.tree.leaves(params)[0].shape[0]
     traj = rollout(env, apply_fn, params, env_tasks, jax.random.split(key, n_tasks), horizon)
-    adv = jax.vmap(advantage_fn)(traj.obs, traj.reward)
+    adv = jax.vmap(advantage_fn)(traj.obs, traj.reward, traj.success)
     params, opt_state = jax.vmap(update)(params, opt_state, traj, adv)
     return params, opt_state, traj
 

@@ -100,6 +100,9 @@ class EvalConfig:
         ~/.cache/mjx_maml/jax (the tests' cache); empty: off. A process-level setting: the command
         line applies it (`envs.runtime.configure`); `evaluate()` called from Python leaves the
         process's settings to its caller.
+      inner_lr_scale: the meta-learner's adaptation steps at this multiple of the run's step sizes
+        (its inner_lr, or its learned or CAVIA step sizes; SGD inner steps only): an ablation of
+        the step's length at meta-test (1: the run's).
       ppo: the baseline's settings.
       metaworld: settings of the "metaworld" protocol.
     """
@@ -119,6 +122,7 @@ class EvalConfig:
     baseline: bool = True
     baseline_from: Path | None = None
     compile_cache: str = "default"
+    inner_lr_scale: float = 1.0
     impl: Literal[cli.IMPL_CHOICES] = "auto"
     mixed_step: Literal[cli.MIXED_STEP_CHOICES] = "per-family"
     ppo: PPOConfig = PPOConfig()
@@ -141,6 +145,8 @@ class EvalConfig:
             raise ValueError(f"impl must be one of {', '.join(map(repr, cli.IMPL_CHOICES))}; got {self.impl!r}")
         if self.mixed_step not in cli.MIXED_STEP_CHOICES:
             raise ValueError(f"mixed_step must be one of {', '.join(map(repr, cli.MIXED_STEP_CHOICES))}; got {self.mixed_step!r}")
+        if not self.inner_lr_scale > 0:
+            raise ValueError(f"inner_lr_scale must be > 0 (1: the run's); got {self.inner_lr_scale!r}")
         if self.ppo.variants and self.protocol != "variants":
             raise ValueError(f"ppo.variants must be 0 under {self.protocol!r}; got {self.ppo.variants}")
         if self.split != "test" and self.protocol == "metaworld":
@@ -208,14 +214,15 @@ def run_jitted(label: str, fn: Callable, args: tuple, log: Log = _quiet) -> Any:
 
 
 def maml_curve(run: Run, env, eval_env, plan: Plan, rng: jax.Array, eval_steps: tuple[int, ...] | None = None,
-               log: Log = _quiet) -> Curve:
+               log: Log = _quiet, step_scale: float = 1.0) -> Curve:
     """The meta-learner's adaptation on every test task: `plan.updates` fresh-data updates of theta,
-    evaluated after each count in `eval_steps` (default 0..K)."""
+    evaluated after each count in `eval_steps` (default 0..K), the steps `step_scale` times the
+    run's length (`EvalConfig.inner_lr_scale`; 1: the learner's adapter as it is)."""
     import jax
 
     from mjx_maml.adaptation import update_curve
 
-    adapter = run.learner.adapter(run.state)
+    adapter = run.learner.adapter(run.state, **({"step_scale": step_scale} if step_scale != 1.0 else {}))
     n = jax.tree.leaves(plan.tasks)[0].shape[0]
     theta = per_task(adapter.params, n)
 
@@ -380,7 +387,7 @@ def evaluate(config: EvalConfig, log: Log = _quiet) -> dict:
     reused = reused_baseline(config.baseline_from, result) if config.baseline and config.baseline_from else None
     timings = result["wall_clock"] = {}
     t0 = time.perf_counter()
-    maml = maml_curve(run, env, eval_env, plan, maml_rng, tuple(config.steps), log)
+    maml = maml_curve(run, env, eval_env, plan, maml_rng, tuple(config.steps), log, config.inner_lr_scale)
     timings["maml_s"] = time.perf_counter() - t0
     result["maml"] = method_results(maml, config.steps, families, config)
     result["maml"]["per_variant"] = per_variant(maml, config.steps, plan)

@@ -23,11 +23,13 @@ The .npz (`np.load(path)`) holds
   updates as `python -m mjx_maml.evaluate` takes them, their rollouts seeded by `--seed`);
 - `adapt_fn`: the run's adaptation update of one task, serialised with `jax.export` for the CPU
   (uint8 bytes; `jax.export.deserialize`): `(network, obs (E, T, 39), action (E, T, 4), reward
-  (E, T)) -> network`, where `network` is a dict of the arrays above (`kernel_<i>`, `bias_<i>`,
-  `log_std`), obs and action those of E stochastic episodes of T = `adapt_horizon` steps played with
-  that network (action the unclipped Gaussian sample; the env got it clipped to [-1, 1]) and reward
-  their rewards. It computes the advantages and takes the learner's update exactly as training and
-  evaluation do, so another simulator can adapt the policy without this package (the scorer does);
+  (E, T), success (E, T)) -> network`, where `network` is a dict of the arrays above (`kernel_<i>`,
+  `bias_<i>`, `log_std`), obs and action those of E stochastic episodes of T = `adapt_horizon` steps
+  played with that network (action the unclipped Gaussian sample; the env got it clipped to
+  [-1, 1]), reward their rewards and success 1.0 at the steps whose `info["success"]` was set (the
+  run's `success_bonus` reads it). It computes the advantages and takes the learner's update exactly
+  as training and evaluation do, so another simulator can adapt the policy without this package (the
+  scorer does);
 - `meta`: a JSON string (format, activation, hidden sizes, the run, its task set, seed and
   iteration, the split, the horizon, the adaptation's episodes, horizon and steps, the JAX version
   that serialised `adapt_fn`).
@@ -51,7 +53,7 @@ from mjx_maml.outputs import prepare_output_dir
 from mjx_maml.validation import check_finite_fields
 
 PROG = "mjx_maml.export"
-FORMAT = "mjx_maml.policy/1"
+FORMAT = "mjx_maml.policy/2"
 DESCRIPTION = __doc__.split("\n\n")[0]
 
 
@@ -158,10 +160,10 @@ def adaptation_function(adapter, episodes: int, horizon: int) -> bytes:
                          "the export carries stateless updates only (SGD, Meta-SGD, the KL-sized step)")
     network = network_arrays(adapter.params)
 
-    def update(named, obs, action, reward):
+    def update(named, obs, action, reward, success):
         params = params_from_named(adapter.params, named)
-        traj = Trajectory(obs, action, adapter.policy.log_prob(params, obs, action), reward, jnp.zeros_like(reward))
-        new, _ = adapter.update(params, adapter.init_opt_state(params), traj, adapter.advantage_fn(obs, reward))
+        traj = Trajectory(obs, action, adapter.policy.log_prob(params, obs, action), reward, success)
+        new, _ = adapter.update(params, adapter.init_opt_state(params), traj, adapter.advantage_fn(obs, reward, success))
         return named_params(new)
 
     obs_size = network["kernel_0"].shape[0] - (network["context"].shape[0] if "context" in network else 0)
@@ -170,6 +172,7 @@ def adaptation_function(adapter, episodes: int, horizon: int) -> bytes:
         {k: jax.ShapeDtypeStruct(v.shape, jnp.float32) for k, v in network.items()},
         jax.ShapeDtypeStruct((episodes, horizon, obs_size), jnp.float32),
         jax.ShapeDtypeStruct((episodes, horizon, action_size), jnp.float32),
+        jax.ShapeDtypeStruct((episodes, horizon), jnp.float32),
         jax.ShapeDtypeStruct((episodes, horizon), jnp.float32),
     )
     return bytes(jax.export.export(jax.jit(update), platforms=["cpu"])(*specs).serialize())

@@ -42,7 +42,7 @@ class Adapter(NamedTuple):
       params: the meta-learned params every task starts from (no task axis).
       init_opt_state: `params -> opt_state` of `update` for one task.
       update: one update of one task from its fresh (E, T) samples.
-      advantage_fn: advantages of one task's (E, T) samples.
+      advantage_fn: advantages of one task's (E, T) samples from their obs, reward and success.
     """
 
     policy: Policy

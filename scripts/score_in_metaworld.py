@@ -39,7 +39,7 @@ import time
 
 import numpy as np
 
-FORMAT = "mjx_maml.policy/1"
+FORMAT = "mjx_maml.policy/2"
 
 
 def numpy_policy(arrays):
@@ -75,7 +75,7 @@ def sampling_policy(arrays, rng: np.random.Generator):
 
 
 def load_adaptation(arrays):
-    """The export's `adapt_fn` as `(network dict, obs, action, reward) -> network dict` (NumPy in / out)."""
+    """The export's `adapt_fn` as `(network dict, obs, action, reward, success) -> network dict` (NumPy in / out)."""
     try:
         import jax
     except ImportError as err:
@@ -87,8 +87,8 @@ def load_adaptation(arrays):
               f"pip install jax=={meta['jax_version']} to match)", file=sys.stderr)
     exported = jax.export.deserialize(bytearray(arrays["adapt_fn"].tobytes()))
 
-    def update(network, obs, action, reward):
-        out = exported.call(network, np.asarray(obs, np.float32), np.asarray(action, np.float32), np.asarray(reward, np.float32))
+    def update(network, obs, action, reward, success):
+        out = exported.call(network, *(np.asarray(x, np.float32) for x in (obs, action, reward, success)))
         return {k: np.asarray(v) for k, v in out.items()}
 
     return update
@@ -100,31 +100,34 @@ def network_of(arrays) -> dict:
 
 
 def play(env, reset, act, horizon: int):
-    """One episode from `reset()`: (obs (T, 39), action (T, 4), reward (T,), return, 1-based step of
-    the first success or 0). The env gets `clip(act(obs), -1, 1)`; `action` keeps what `act` gave."""
-    obs, observations, actions, rewards, first = reset(), [], [], [], 0
+    """One episode from `reset()`: (obs (T, 39), action (T, 4), reward (T,), success (T,) of each step's
+    `info["success"]`, return, 1-based step of the first success or 0). The env gets
+    `clip(act(obs), -1, 1)`; `action` keeps what `act` gave."""
+    obs, observations, actions, rewards, successes, first = reset(), [], [], [], [], 0
     for t in range(horizon):
         action = np.asarray(act(obs), np.float32)
         observations.append(np.asarray(obs, np.float32))
         actions.append(action)
         obs, reward, _, truncated, info = env.step(np.clip(action, -1.0, 1.0).astype(np.float32))
         rewards.append(float(reward))
+        successes.append(float(info["success"] > 0))
         if first == 0 and info["success"] > 0:
             first = t + 1
         if truncated:
             break
-    return np.stack(observations), np.stack(actions), np.asarray(rewards, np.float32), float(np.sum(rewards)), first
+    return (np.stack(observations), np.stack(actions), np.asarray(rewards, np.float32), np.asarray(successes, np.float32),
+            float(np.sum(rewards)), first)
 
 
 def adapt_in_env(env, reset, arrays, update, steps: int, episodes: int, horizon: int, rng: np.random.Generator):
     """The export's arrays with their network after `steps` updates on fresh episodes played in `env`."""
     arrays = dict(arrays)
     for _ in range(steps):
-        batch = [play(env, reset, sampling_policy(arrays, rng), horizon)[:3] for _ in range(episodes)]
-        obs, action, reward = (np.stack(x) for x in zip(*batch))
+        batch = [play(env, reset, sampling_policy(arrays, rng), horizon)[:4] for _ in range(episodes)]
+        obs, action, reward, success = (np.stack(x) for x in zip(*batch))
         if obs.shape[1] != horizon:
             raise SystemExit(f"score_in_metaworld: error: an adaptation episode ended after {obs.shape[1]} of {horizon} steps")
-        arrays.update(update(network_of(arrays), obs, action, reward))
+        arrays.update(update(network_of(arrays), obs, action, reward, success))
     return arrays
 
 

@@ -148,6 +148,19 @@ def test_run_dir_without_metrics_is_evaluated(run_dir, tmp_path):
     assert report.read_metrics(bare / "metrics.jsonl") == []
 
 
+def test_inner_lr_scale_changes_the_adaptation_only(run_dir, evaluated, tmp_path):
+    """--inner-lr-scale reaches the meta-learner's updates: before adaptation (k = 0) the same
+    episodes, after it other params; eval.json records the scale."""
+    _, default = evaluated
+    out = tmp_path / "scaled"
+    evaluate.main(["--run-dir", str(run_dir), "--out-dir", str(out), *EVAL_ARGS, "--no-baseline", "--inner-lr-scale", "3"])
+    result = json.loads((out / "eval.json").read_text())
+    assert result["config"]["inner_lr_scale"] == 3.0
+    returns = [[v["return"] for v in r["maml"]["per_variant"]] for r in (default, result)]
+    np.testing.assert_allclose([r[0] for r in returns[0]], [r[0] for r in returns[1]], rtol=1e-5)
+    assert not np.allclose([r[1:] for r in returns[0]], [r[1:] for r in returns[1]])
+
+
 def test_train_split_adapts_on_the_training_variants(run_dir, tmp_path):
     """--split train plans the run's training families and their variants (drawn as training samples
     them, not the test split's), and eval.json's rows are those families."""
@@ -249,7 +262,7 @@ def test_every_update_gets_fresh_rollouts_and_step_zero_is_deterministic():
         return p, o
 
     def curve(seed):
-        return adaptation.update_curve(env, eval_env, policy.apply, identity, lambda obs, r: r, params, (), tasks,
+        return adaptation.update_curve(env, eval_env, policy.apply, identity, lambda obs, r, success: r, params, (), tasks,
                                        jax.random.PRNGKey(seed), 3, horizon)
 
     a, b = curve(0), curve(1)
@@ -268,7 +281,7 @@ def test_evaluating_only_some_steps_gives_those_rows_of_the_full_curve():
         return jax.tree.map(lambda x: x + 0.1 * traj.reward.mean(), p), o
 
     def curve(eval_steps):
-        return adaptation.update_curve(env, eval_env, policy.apply, nudge, lambda obs, r: r, params, (), tasks,
+        return adaptation.update_curve(env, eval_env, policy.apply, nudge, lambda obs, r, success: r, params, (), tasks,
                                        jax.random.PRNGKey(0), 3, horizon, eval_steps)
 
     full, some = curve(None), curve((3, 1))
@@ -286,7 +299,7 @@ def test_the_test_episode_has_its_own_horizon_and_the_updates_keep_theirs():
         return jax.tree.map(lambda x: x + 0.1 * traj.reward.mean(), p), o
 
     def curve(eval_horizon):
-        return adaptation.update_curve(env, eval_env, policy.apply, nudge, lambda obs, r: r, params, (), tasks,
+        return adaptation.update_curve(env, eval_env, policy.apply, nudge, lambda obs, r, success: r, params, (), tasks,
                                        jax.random.PRNGKey(0), 2, horizon, None, eval_horizon)
 
     same, longer = curve(0), curve(2 * horizon)
@@ -326,6 +339,7 @@ def run_main(argv, capsys) -> str:
         (["--protocol", "metaworld", "--metaworld.num-evals", "0"], "metaworld.num_evals must be a positive integer; got 0"),
         (["--test-horizon", "-1"], "test_horizon must be >= 0 (0: the horizon); got -1"),
         (["--ppo.lr", "0"], "ppo.lr must be > 0; got 0.0"),
+        (["--inner-lr-scale", "0"], "inner_lr_scale must be > 0 (1: the run's); got 0.0"),
         (["--ppo.variants", "-1"], "ppo.variants must be >= 0 (0: all); got -1"),
         (["--ppo.epochs", "0"], "ppo.epochs must be an integer >= 1; got 0"),
         (["--ppo.clip", "1.5"], "ppo.clip must be in (0, 1); got 1.5"),

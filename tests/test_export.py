@@ -22,7 +22,7 @@ GOALS, HORIZON, ADAPT_STEPS, EPISODES = 3, 12, 2, 2
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("run") / "run"
-    train.main([*RUN_ARGS, "--normalize-obs", "--out-dir", str(out)])
+    train.main([*RUN_ARGS, "--normalize-obs", "--success-bonus", "5", "--out-dir", str(out)])
     return out
 
 
@@ -143,14 +143,40 @@ def test_the_scorer_adapts_with_the_learners_own_update(run_dir, exported):
     # Replay: the same episodes (the env is deterministic given the actions; the scorer's noise is NumPy's).
     rng, played = np.random.default_rng(0), []
     for _ in range(EPISODES):
-        played.append(module.play(env, lambda: env.reset()[0], module.sampling_policy(exported, rng), HORIZON)[:3])
-    obs, action, reward = (jnp.asarray(np.stack(x)) for x in zip(*played))
-    traj = Trajectory(obs, action, adapter.policy.log_prob(adapter.params, obs, action), reward, jnp.zeros_like(reward))
-    expected, _ = adapter.update(adapter.params, adapter.init_opt_state(adapter.params), traj, adapter.advantage_fn(obs, reward))
+        played.append(module.play(env, lambda: env.reset()[0], module.sampling_policy(exported, rng), HORIZON)[:4])
+    obs, action, reward, success = (jnp.asarray(np.stack(x)) for x in zip(*played))
+    traj = Trajectory(obs, action, adapter.policy.log_prob(adapter.params, obs, action), reward, success)
+    expected, _ = adapter.update(adapter.params, adapter.init_opt_state(adapter.params), traj,
+                                 adapter.advantage_fn(obs, reward, success))
     for name, value in export.network_arrays(expected).items():
         np.testing.assert_allclose(adapted[name], value, rtol=1e-4, atol=1e-6, err_msg=name)
     assert not np.allclose(adapted["kernel_0"], exported["kernel_0"])
     assert np.abs(np.stack(env.actions)).max() <= 1.0  # the env got clipped actions
+
+
+def test_the_exported_update_reads_success(run_dir, exported):
+    """`adapt_fn` takes each step's success, which the run's success bonus adds to the reward its
+    advantages see: on the same episodes, other success flags give another update, the learner's own."""
+    from mjx_maml.rollout import Trajectory
+
+    module, run = scorer(), runs.load_run(run_dir)
+    adapter = run.learner.adapter(run.state)
+    assert run.config.success_bonus == 5.0
+    rng = np.random.default_rng(1)
+    obs = rng.normal(0, 0.5, (EPISODES, HORIZON, 39)).astype(np.float32)
+    action = rng.normal(0, 1, (EPISODES, HORIZON, 4)).astype(np.float32)
+    reward = rng.uniform(0, 1, (EPISODES, HORIZON)).astype(np.float32)
+    success = np.zeros((EPISODES, HORIZON), np.float32)
+    success[0, HORIZON // 2:] = 1.0
+    update = module.load_adaptation(exported)
+    with_success = update(module.network_of(exported), obs, action, reward, success)
+    without = update(module.network_of(exported), obs, action, reward, np.zeros_like(success))
+    assert not np.allclose(with_success["kernel_0"], without["kernel_0"])
+    traj = Trajectory(*map(jnp.asarray, (obs, action)), adapter.policy.log_prob(adapter.params, obs, action), *map(jnp.asarray, (reward, success)))
+    expected, _ = adapter.update(adapter.params, adapter.init_opt_state(adapter.params), traj,
+                                 adapter.advantage_fn(obs, reward, success))
+    for name, value in export.network_arrays(expected).items():
+        np.testing.assert_allclose(with_success[name], value, rtol=1e-4, atol=1e-6, err_msg=name)
 
 
 @pytest.mark.parametrize(("args", "message"), [

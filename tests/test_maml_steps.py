@@ -50,6 +50,36 @@ def test_kl_targeted_inner_step_hits_its_target(target):
         objective(traj.logp, traj.logp, adv))
 
 
+@pytest.mark.parametrize("context_size", [0, 3])
+def test_adapter_step_scale_scales_the_sgd_step(context_size):
+    """`adapter(state, step_scale)` (evaluate's --inner-lr-scale): one SGD inner step of MAML, and of
+    CAVIA (per-parameter step sizes on the context), moves theta `step_scale` times as far; the
+    KL-sized step, which sets its own length, refuses a scale."""
+    import envs
+    from mjx_maml.agents.maml import MAMLLearner
+
+    config = MAMLConfig(meta_batch_size=1, episodes_per_task=3, horizon=20, hidden_sizes=(16,), context_size=context_size,
+                        inner_lr=0.5)
+    task_set = envs.task_sets.get("test:pointmass", 0)
+    learner = MAMLLearner(config, task_set.make_env(("reach",), config.envs_per_family(1)), task_set)
+    state = learner.init(jax.random.PRNGKey(0))
+    obs = jax.random.normal(jax.random.PRNGKey(1), (3, 20, 39))
+    action = jax.random.normal(jax.random.PRNGKey(2), (3, 20, 4))
+    adv = jax.random.normal(jax.random.PRNGKey(3), (3, 20))
+    moved = []
+    for scale in (1.0, 2.5):
+        adapter = learner.adapter(state, step_scale=scale)
+        logp = adapter.policy.log_prob(adapter.params, obs, action)
+        traj = Trajectory(obs, action, logp, jnp.zeros((3, 20)), jnp.zeros((3, 20)))
+        phi, _ = adapter.update(adapter.params, adapter.init_opt_state(adapter.params), traj, adv)
+        moved.append(ravel_pytree(phi)[0] - ravel_pytree(adapter.params)[0])
+    assert float(jnp.abs(moved[0]).max()) > 0
+    np.testing.assert_allclose(moved[1], 2.5 * moved[0], rtol=1e-4, atol=1e-7)
+    kl_learner = MAMLLearner(dataclasses.replace(config, context_size=0, inner_step="kl"), learner.env, task_set)
+    with pytest.raises(ValueError, match="step_scale 2.0: the run's inner_step 'kl' sizes each step"):
+        kl_learner.adapter(kl_learner.init(jax.random.PRNGKey(0)), step_scale=2.0)
+
+
 def test_conjugate_gradient_solves_an_spd_system():
     a = jax.random.normal(jax.random.PRNGKey(0), (12, 12))
     matrix = a @ a.T + 12 * jnp.eye(12)

@@ -181,7 +181,7 @@ def test_gl_backend_is_egl_unless_mujoco_gl_is_set(gl):
 # ------------------------------------------------------------------------------- adaptation and rollout pieces
 def test_adapt_returns_the_params_update_curve_measures_after_k_updates():
     env, eval_env, tasks, policy, params, horizon = tiny_setup()
-    def advantage(obs, reward):
+    def advantage(obs, reward, success):
         return reward
 
 

@@ -36,6 +36,7 @@ TINY = MAMLConfig(meta_batch_size=2, episodes_per_task=2, horizon=5, hidden_size
         ("inner_lr", 0.0, "inner_lr must be > 0; got 0.0"),
         ("outer_lr", -0.1, "outer_lr must be > 0; got -0.1"),
         ("clip", 0.0, "clip must be > 0"),
+        ("success_bonus", -1.0, "success_bonus must be >= 0; got -1.0"),
         ("gamma", 1.5, r"gamma must be in \[0, 1\]"),
         ("gae_lambda", -0.5, r"gae_lambda must be in \[0, 1\]"),
         ("baseline", "critic", "unknown baseline 'critic'; allowed: linear, linear_std, time, value"),

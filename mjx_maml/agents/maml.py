@@ -127,9 +127,10 @@ class MAMLLearner:
         statistics under `normalize_obs`, on raw observations otherwise."""
         return self.policy.with_obs_stats(obs_stats if self.config.normalize_obs else None)
 
-    def inner_update(self, policy: Policy, inner_lrs: Any) -> tuple[Update, Any]:
+    def inner_update(self, policy: Policy, inner_lrs: Any, step_scale: float = 1.0) -> tuple[Update, Any]:
         """(one inner update of one task, `params -> opt_state` of it): `ppo_epochs` steps on the
-        estimator's clipped surrogate, of SGD at `inner_lr`, Meta-SGD at `inner_lrs` or KL-targeted."""
+        estimator's clipped surrogate, of SGD at `inner_lr`, Meta-SGD at `inner_lrs` or KL-targeted;
+        the SGD step sizes times `step_scale` (`adapter`'s meta-test ablation)."""
         c = self.config
 
         def objective(new, old, adv):
@@ -137,7 +138,10 @@ class MAMLLearner:
 
         if c.inner_step == "kl":
             return make_kl_update(policy, objective, c.ppo_epochs, c.inner_kl_target), lambda params: ()
-        optimizer = per_parameter_sgd(inner_lrs) if self.per_parameter_steps else optax.sgd(c.inner_lr)
+        if self.per_parameter_steps:
+            optimizer = per_parameter_sgd(jax.tree.map(lambda lr: lr * step_scale, inner_lrs))
+        else:
+            optimizer = optax.sgd(c.inner_lr * step_scale)
         return make_update(policy, optimizer, objective, c.ppo_epochs), optimizer.init
 
     @property
@@ -185,15 +189,20 @@ class MAMLLearner:
         env_tasks = layout.repeat_episodes(tasks, self.config.episodes_per_task)
         return rollout(self.env, policy.apply, params_per_task, env_tasks, task_rngs, self.config.horizon)
 
-    def task_advantages(self, obs: jax.Array, reward: jax.Array) -> jax.Array:
-        """(E, T) normalised advantages of one task's episodes (obs (E, T, O), reward (E, T)) under
-        the config's baseline, gamma and lambda."""
+    def training_reward(self, reward: jax.Array, success: jax.Array) -> jax.Array:
+        """The reward the advantages see: the env's plus `success_bonus` at every successful step."""
+        return reward + self.config.success_bonus * success
+
+    def task_advantages(self, obs: jax.Array, reward: jax.Array, success: jax.Array) -> jax.Array:
+        """(E, T) normalised advantages of one task's episodes (obs (E, T, O), reward and success
+        (E, T)) under the config's baseline, gamma, lambda and success bonus."""
         c = self.config
-        return advantages.task_advantages(obs, reward, c.gamma, c.gae_lambda, c.baseline, c.baseline_ridge, c.baseline_holdout)
+        return advantages.task_advantages(obs, self.training_reward(reward, success), c.gamma, c.gae_lambda, c.baseline,
+                                          c.baseline_ridge, c.baseline_holdout)
 
     def advantages(self, traj: Trajectory) -> jax.Array:
         """(N, E, T) normalised advantages of every task's own samples."""
-        return jax.vmap(self.task_advantages)(traj.obs, traj.reward)
+        return jax.vmap(self.task_advantages)(traj.obs, traj.reward, traj.success)
 
     def adapt(self, theta: Any, inner: Trajectory, inner_adv: jax.Array, inner_lrs: Any = None,
               obs_stats: ObsStats | None = None) -> Any:
@@ -322,7 +331,7 @@ class MAMLLearner:
             return optax.tree.norm(jax.grad(loss)(theta))
 
         ev_in, ev_out = jax.vmap(advantages.baseline_diagnostics, in_axes=(0, 0, None, None, None))(
-            pre.obs, pre.reward, c.gamma, c.baseline, c.baseline_ridge
+            pre.obs, self.training_reward(pre.reward, pre.success), c.gamma, c.baseline, c.baseline_ridge
         )
         return {"inner_kl": inner_kl, "outer_kl": outer_kl, "inner_grad_norm": jax.vmap(inner_grad)(pre, pre_adv),
                 "baseline_ev": ev_in, "baseline_ev_heldout": ev_out}
@@ -411,11 +420,20 @@ class MAMLLearner:
         """A TrainState of the right structure, shapes, dtypes and shardings (to restore checkpoints into)."""
         return self.init(jax.random.PRNGKey(0))
 
-    def adapter(self, state: TrainState) -> Adapter:
+    def adapter(self, state: TrainState, step_scale: float = 1.0) -> Adapter:
         """Adaptation to a new task: one fresh-data inner update per step, with the run's step sizes
-        and observation statistics (the policy is standardised by them for a from-scratch baseline too)."""
+        (times `step_scale`: a meta-test ablation of the step's length) and observation statistics
+        (the policy is standardised by them for a from-scratch baseline too).
+
+        Raises:
+          ValueError: for a `step_scale` other than 1 with the KL-sized inner step, which sets its
+            length itself.
+        """
+        if step_scale != 1.0 and self.config.inner_step == "kl":
+            raise ValueError(f"step_scale {step_scale}: the run's inner_step 'kl' sizes each step to its KL target "
+                             f"(inner_kl_target {self.config.inner_kl_target}); only 'sgd' steps can be scaled")
         policy = self.acting_policy(state.obs_stats)
-        update, init_opt = self.inner_update(policy, state.inner_lrs)
+        update, init_opt = self.inner_update(policy, state.inner_lrs, step_scale)
         return Adapter(policy, state.params, init_opt, update, self.task_advantages)
 
 

@@ -86,6 +86,11 @@ class MAMLConfig:
         (on standardised columns).
       baseline_holdout: fit the baseline of each episode on the task's other episodes (cross-fitting),
         so the advantages of an episode do not include its own overfit.
+      success_bonus: reward added to every step at which the env reports success
+        (`info["success"]`), in the returns that every advantage is computed from (the inner step,
+        the outer step, meta-test's updates and the PPO baseline): Meta-World's success is a 5 cm
+        radius (reach) where its shaped reward is already near its maximum. Reported returns stay
+        the env's. 0: the env's reward alone.
     """
 
     meta_batch_size: int = 20
@@ -119,6 +124,7 @@ class MAMLConfig:
     baseline: Baseline = "linear_std"
     baseline_ridge: float = 0.1
     baseline_holdout: bool = False
+    success_bonus: float = 0.0
 
     def __post_init__(self):
         for name in ("meta_batch_size", "episodes_per_task", "horizon", "adapt_steps", "ppo_epochs", "outer_epochs",
@@ -134,7 +140,7 @@ class MAMLConfig:
         for name in ("inner_lr", "outer_lr", "clip", "output_init_scale", "inner_kl_target", "outer_max_kl", "baseline_ridge"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0; got {getattr(self, name)!r}")
-        for name in ("outer_kl_stop", "cg_damping"):
+        for name in ("outer_kl_stop", "cg_damping", "success_bonus"):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"{name} must be >= 0; got {getattr(self, name)!r}")
         if not 0.0 < self.line_search_ratio < 1.0:
@@ -179,7 +185,7 @@ PAPER_SETTINGS = dict(
     hidden_sizes=(100, 100), init_log_std=0.0, output_init_scale=1.0, normalize_obs=False, adapt_steps=1,
     ppo_epochs=3, inner_lr=0.01, inner_step="sgd", learn_inner_lr=False, estimator="lvc", first_order=False,
     clip=0.1, outer_step="ppo", outer_lr=0.01, outer_epochs=1, outer_kl_stop=0.0, baseline="linear",
-    baseline_holdout=False,
+    baseline_holdout=False, success_bonus=0.0,
 )
 _P, _H = PAPER_SETTINGS, PAPER_SETTINGS["hidden_sizes"]
 # Named algorithm settings for `train --preset NAME`: (one-line description, MAMLConfig fields).
