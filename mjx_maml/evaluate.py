@@ -213,6 +213,22 @@ def run_jitted(label: str, fn: Callable, args: tuple, log: Log = _quiet) -> Any:
     return result
 
 
+def scaled_adapter(run: Run, step_scale: float):
+    """The run's adapter, its steps `step_scale` times as long (a learner's `adapter(state,
+    step_scale=...)`; 1: `adapter(state)`, which every learner has).
+
+    Raises:
+      ValueError: if the learner's adapter takes no step scale, or refuses this one.
+    """
+    import inspect
+
+    if step_scale == 1.0:
+        return run.learner.adapter(run.state)
+    if "step_scale" not in inspect.signature(run.learner.adapter).parameters:
+        raise ValueError(f"inner_lr_scale {step_scale}: the {run.algorithm!r} learner's adapter takes no step scale")
+    return run.learner.adapter(run.state, step_scale=step_scale)
+
+
 def maml_curve(run: Run, env, eval_env, plan: Plan, rng: jax.Array, eval_steps: tuple[int, ...] | None = None,
                log: Log = _quiet, step_scale: float = 1.0) -> Curve:
     """The meta-learner's adaptation on every test task: `plan.updates` fresh-data updates of theta,
@@ -222,7 +238,7 @@ def maml_curve(run: Run, env, eval_env, plan: Plan, rng: jax.Array, eval_steps: 
 
     from mjx_maml.adaptation import update_curve
 
-    adapter = run.learner.adapter(run.state, **({"step_scale": step_scale} if step_scale != 1.0 else {}))
+    adapter = scaled_adapter(run, step_scale)
     n = jax.tree.leaves(plan.tasks)[0].shape[0]
     theta = per_task(adapter.params, n)
 

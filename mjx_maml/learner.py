@@ -63,6 +63,7 @@ class MetaLearner(Protocol):
 
     def state_template(self) -> Any: ...
 
+    # `adapter(state, step_scale=s)` where the learner can lengthen its steps (evaluate --inner-lr-scale)
     def adapter(self, state: Any) -> Adapter: ...
 
 
