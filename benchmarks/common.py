@@ -79,13 +79,7 @@ class SteppingProgram:
         self.n_devices, self.block = n_devices, block
         self.n_blocks = batch_size // block
         self.blocks_per_device = self.n_blocks // n_devices
-        if mixed_step.startswith("union"):
-            from envs.union import UnionVectorEnv
-
-            cone = "elliptic" if mixed_step == "union-elliptic" else None
-            self.env = UnionVectorEnv(families, block // n_fam, impl=impl, cone=cone)
-        else:
-            self.env = envs.VectorEnv(families, block // n_fam, impl=impl)
+        self.env = envs.task_sets.batch_env_factory(impl, mixed_step)(families, block // n_fam)
         self.mesh = Mesh(np.array(jax.devices()[:n_devices]), ("batch",))
 
     # Inputs --------------------------------------------------------------------------------------

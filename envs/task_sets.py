@@ -322,12 +322,27 @@ def describe() -> list[tuple[str, str]]:
 # per table with every family on the elliptic cone (`UnionVectorEnv(cone="elliptic")`); the unions are
 # a GPU design (benchmarks/RESULTS.md §7).
 MIXED_STEPS: tuple[str, ...] = ("per-family", "union", "union-elliptic")
+# The `UnionVectorEnv` cone of each union step (None: each union keeps its families' own cone).
+UNION_STEP_CONES: dict[str, str | None] = {"union": None, "union-elliptic": "elliptic"}
 
 
 def check_mixed_step(mixed_step: str) -> None:
     """Raises ValueError naming `mixed_step` and `MIXED_STEPS` if it is not one of them."""
     if mixed_step not in MIXED_STEPS:
         raise ValueError(f"mixed_step must be one of {', '.join(map(repr, MIXED_STEPS))}; got {mixed_step!r}")
+
+
+def batch_env_factory(impl: str, mixed_step: str = "per-family") -> functools.partial:
+    """`(family_names, group_size) -> batch env` on physics `impl` stepping several families as
+    `mixed_step` says: `VectorEnv` ("per-family") or `UnionVectorEnv` with the step's cone.
+
+    Raises:
+      ValueError: for a bad `mixed_step`.
+    """
+    check_mixed_step(mixed_step)
+    if mixed_step == "per-family":
+        return functools.partial(VectorEnv, impl=impl)
+    return functools.partial(UnionVectorEnv, impl=impl, cone=UNION_STEP_CONES[mixed_step])
 
 
 def with_impl(task_set: TaskSetLike, impl: str, mixed_step: str = "per-family") -> TaskSetLike:
@@ -357,10 +372,7 @@ def with_impl(task_set: TaskSetLike, impl: str, mixed_step: str = "per-family") 
         return task_set
     if resolved == "warp":
         impls.require_warp()
-    if mixed_step == "per-family":
-        return dataclasses.replace(task_set, make_env=functools.partial(VectorEnv, impl=resolved))
-    cone = {"union": None, "union-elliptic": "elliptic"}[mixed_step]
-    return dataclasses.replace(task_set, make_env=functools.partial(UnionVectorEnv, impl=resolved, cone=cone))
+    return dataclasses.replace(task_set, make_env=batch_env_factory(resolved, mixed_step))
 
 
 def impl_of(task_set: TaskSetLike) -> str:
@@ -376,7 +388,7 @@ def mixed_step_of(task_set: TaskSetLike) -> str:
     make_env = getattr(task_set, "make_env", None)
     if not (isinstance(make_env, functools.partial) and make_env.func is UnionVectorEnv):
         return "per-family"
-    return "union-elliptic" if make_env.keywords.get("cone") == "elliptic" else "union"
+    return next(step for step, cone in UNION_STEP_CONES.items() if cone == make_env.keywords.get("cone"))
 
 
 def get(name: str, seed: int = 0, impl: str = "jax", mixed_step: str = "per-family") -> TaskSetLike:
