@@ -371,3 +371,36 @@ def test_corrupt_checkpoint(run_dir, tmp_path, capsys):
             path.write_bytes(b"garbage")
     err = run_main(["--run-dir", str(copy), *EVAL_ARGS], capsys)
     assert f"evaluate {copy}: checkpoint {copy / 'checkpoints' / '2'} is corrupt or incompatible" in err
+
+
+def test_training_summary_tables_are_the_metrics_block_means(run_dir, capsys):
+    from mjx_maml import training_summary
+
+    records = [json.loads(line) for line in (run_dir / "metrics.jsonl").read_text().splitlines()]
+    training_summary.main(["--run-dir", str(run_dir), "--block", "2"])
+    out = capsys.readouterr().out
+    diagnostics, families = (table_cells(part) for part in out.split("Post-adaptation success per meta-training family:"))
+    assert list(diagnostics) == ["1-2"]
+    row = diagnostics["1-2"]
+    assert float(row["post success"]) == pytest.approx(np.mean([r["post_success"] for r in records]), abs=5e-4)
+    assert float(row["inner KL"]) == pytest.approx(np.mean([r["inner_kl"] for r in records]), rel=0.06)
+    assert float(row["env steps (M)"]) == pytest.approx(records[-1]["env_steps"] / 1e6, abs=5e-3)
+    logged = sorted(k.split("/", 1)[1] for k in records[0] if k.startswith(training_summary.FAMILY_PREFIX))
+    assert len(logged) == 2 and sorted(families["1-2"]) == logged
+    training_summary.main(["--run-dir", str(run_dir), "--block", "1"])
+    assert list(table_cells(capsys.readouterr().out)) == ["1-1", "2-2"]
+
+
+def test_training_summary_refuses_a_run_without_metrics(tmp_path, capsys):
+    from mjx_maml import training_summary
+
+    def error(argv):
+        with pytest.raises(SystemExit) as exc:
+            training_summary.main(argv)
+        assert exc.value.code == 2
+        return " ".join(capsys.readouterr().err.replace("│", " ").split())  # tyro's box wraps a parse error
+
+    assert "metrics.jsonl' does not exist" in error(["--run-dir", str(tmp_path)])
+    (tmp_path / "metrics.jsonl").write_text('{"iteration": 1}\n{"iteration": \n')
+    assert "metrics.jsonl' line 2 is not JSON" in error(["--run-dir", str(tmp_path)])
+    assert "block must be a positive integer (iterations per row); got 0" in error(["--run-dir", str(tmp_path), "--block", "0"])
