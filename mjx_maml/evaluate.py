@@ -28,6 +28,7 @@ An unreadable newest checkpoint is refused, naming the newest readable one for `
 from __future__ import annotations
 
 import dataclasses
+import inspect
 import json
 import time
 from pathlib import Path
@@ -220,8 +221,6 @@ def scaled_adapter(run: Run, step_scale: float):
     Raises:
       ValueError: if the learner's adapter takes no step scale, or refuses this one.
     """
-    import inspect
-
     if step_scale == 1.0:
         return run.learner.adapter(run.state)
     if "step_scale" not in inspect.signature(run.learner.adapter).parameters:

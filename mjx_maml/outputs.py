@@ -7,6 +7,7 @@
 - `atomic_path` / `atomic_write_text`: a file is written under a temporary name in its own directory
   and renamed over the target (`os.replace`, atomic on POSIX) once complete, so a process killed
   mid-write leaves the previous version (or nothing), never half a file.
+- `read_jsonl`: the records of a JSON-lines output (metrics.jsonl), a bad line named by its number.
 
 Plain Python: importable before JAX starts.
 """
@@ -14,6 +15,7 @@ Plain Python: importable before JAX starts.
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import secrets
 from collections.abc import Iterator
@@ -90,3 +92,20 @@ def atomic_write_text(path: Path, text: str) -> None:
     """Writes `text` to `path` atomically (see `atomic_path`)."""
     with atomic_path(path) as tmp:
         tmp.write_text(text)
+
+
+def read_jsonl(path: Path) -> list[dict]:
+    """The records of the JSON-lines file `path`, in order (blank lines skipped).
+
+    Raises:
+      ValueError: naming the file and the number of a line that is not JSON.
+    """
+    records = []
+    for number, line in enumerate(Path(path).read_text().splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            records.append(json.loads(line))
+        except json.JSONDecodeError as err:
+            raise ValueError(f"{str(path)!r} line {number} is not JSON ({err.msg})") from err
+    return records

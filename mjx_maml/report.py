@@ -13,7 +13,6 @@ metrics.jsonl for the learning curves), so every printed or plotted number is on
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import matplotlib
@@ -22,7 +21,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from mjx_maml.outputs import atomic_path, atomic_write_text  # noqa: E402
+from mjx_maml.outputs import atomic_path, atomic_write_text, read_jsonl  # noqa: E402
 from mjx_maml.stats import moving_average  # noqa: E402
 
 PAPER_COLUMNS = ("push-v3", "sweep-into-v3", "handle-pull-v3", "drawer-close-v3")
@@ -130,9 +129,7 @@ def adaptation_figure(result: dict) -> plt.Figure:
 def read_metrics(path: Path) -> list[dict]:
     """The records of a run's metrics.jsonl; [] where the run dir has none (e.g. checkpoints copied alone)."""
     path = Path(path)
-    if not path.is_file():
-        return []
-    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    return read_jsonl(path) if path.is_file() else []
 
 
 def learning_curve_figure(result: dict, metrics: list[dict]) -> plt.Figure:

@@ -12,12 +12,12 @@ logs"; a column whose metric a run does not log (another algorithm) is left out.
 from __future__ import annotations
 
 import dataclasses
-import json
 from pathlib import Path
 
 import tyro
 
 from mjx_maml import cli
+from mjx_maml.outputs import read_jsonl
 
 PROG = "python -m mjx_maml.training_summary"
 FAMILY_PREFIX = "post_success_per_family/"
@@ -60,14 +60,7 @@ def read_records(run_dir: Path) -> list[dict]:
         raise ValueError(f"run dir {str(run_dir)!r} does not exist")
     if not path.is_file():
         raise ValueError(f"{str(path)!r} does not exist (a run writes it after its first iteration)")
-    records = []
-    for number, line in enumerate(path.read_text().splitlines(), 1):
-        if not line.strip():
-            continue
-        try:
-            records.append(json.loads(line))
-        except json.JSONDecodeError as err:
-            raise ValueError(f"{str(path)!r} line {number} is not JSON ({err.msg})") from err
+    records = read_jsonl(path)
     if not records:
         raise ValueError(f"{str(path)!r} holds no iteration yet")
     return records
