@@ -16,15 +16,27 @@
 # ML1W:reach-v3 (examples/wide_goals.py: 1 000 training goals, ML1's test goals), seeds 0 and 1.
 # The first six ran on 2026-12-23 (§11, tenth session); the ML1W pair ran on the CPU in the eleventh
 # (§11: 66 / 84 / 82 % after one step on 3 seeds, no better than ML1's 50 goals) and is kept to repeat it under warp.
+# SET=table2 (GitHub issue 18 items 2-3, RESULTS.md §10; needs warp-lang staged) runs PAPER and ML10 at the
+# paper's scale instead, side by side, in runs/gpu-table2 (packed into $OUT/runs-gpu-table2.tgz): 2 tasks per
+# family (20 in all) x 10 episodes x 500 steps per phase, the default settings, `--impl warp --mixed-step union`,
+# until ITERATIONS (default 1000) meta-iterations; PAPER then meta-tested as Table II (30 test variants per
+# family, 5 fresh-data steps), ML10 with Meta-World's protocol. Set ITERATIONS to the count reached by the
+# call before plus what fits, so that training ends inside the call and the meta-test follows in it.
 set -u
 train_budget=${TRAIN_BUDGET_S:-380}
 impl=${IMPL:-jax}
+[ "${SET:-}" = table2 ] && impl=warp
 job="bash benchmarks/gpu_train_job.sh"
 test50() { echo "--variants 50 --adapt-steps 5 --report-steps 0 1 5 --no-baseline --impl $impl --seed $1"; }
 reach="--task-set ML1:reach-v3 --preset large --iterations 45 --checkpoint-every 5 --impl $impl"
 wide="--imports examples.wide_goals ${reach/ML1:reach-v3/ML1W:reach-v3}"  # ML1's test goals, 1 000 training goals
+scale="--meta-batch-size 2 --episodes-per-task 10 --horizon 500 --iterations ${ITERATIONS:-1000} --checkpoint-every 5 --impl warp --mixed-step union"
 push="--task-set ML1:push-v3 --meta-batch-size 20 --episodes-per-task 10 --iterations 80 --checkpoint-every 5 --impl $impl"
-case "$impl" in
+case "${SET:-$impl}" in
+  table2) root=gpu-table2 runs=(
+  "$job runs/gpu-table2/paper $train_budget '--variants 30 --adapt-steps 5 --no-baseline --impl warp --seed 0' --task-set PAPER $scale"
+  "$job runs/gpu-table2/ml10 $train_budget '--protocol metaworld --no-baseline --impl warp --seed 0' --task-set ML10 $scale"
+  ) ;;
   jax) root=gpu runs=(
   "$job runs/gpu/reach-mb40-e20 $train_budget '$(test50 0)' $reach --meta-batch-size 40"
   "$job runs/gpu/reach-mb20-e40 $train_budget '$(test50 0)' $reach --episodes-per-task 40"
@@ -45,7 +57,7 @@ case "$impl" in
   "$job runs/gpu-warp/reach-wide-mb20-e20 $train_budget '$(test50 0)' $wide"
   "$job runs/gpu-warp/reach-wide-mb20-e20-s1 $train_budget '$(test50 1)' $wide --seed 1"
   ) ;;
-  *) echo "IMPL must be jax or warp; got '$impl'" >&2; exit 2 ;;
+  *) echo "IMPL must be jax or warp (SET: table2 or unset); got IMPL='$impl' SET='${SET:-}'" >&2; exit 2 ;;
 esac
 if [ -n "${ONLY:-}" ]; then  # ONLY="reach-mb20-e40 ...": just these runs (their directory names)
   chosen=()

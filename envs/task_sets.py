@@ -320,8 +320,9 @@ def describe() -> list[tuple[str, str]]:
 # How a batch env steps several families: one physics call per family (`envs.VectorEnv`), one per
 # union scene of families that share a friction cone and table (`envs.union.UnionVectorEnv`), or one
 # per table with every family on the elliptic cone (`UnionVectorEnv(cone="elliptic")`); the unions are
-# a GPU design (benchmarks/RESULTS.md §7).
-MIXED_STEPS: tuple[str, ...] = ("per-family", "union", "union-elliptic")
+# a GPU design (benchmarks/RESULTS.md §7). "auto" is "union" for several families under "warp" and
+# "per-family" otherwise (`resolve_mixed_step`).
+MIXED_STEPS: tuple[str, ...] = ("per-family", "union", "union-elliptic", "auto")
 # The `UnionVectorEnv` cone of each union step (None: each union keeps its families' own cone).
 UNION_STEP_CONES: dict[str, str | None] = {"union": None, "union-elliptic": "elliptic"}
 
@@ -332,6 +333,18 @@ def check_mixed_step(mixed_step: str) -> None:
         raise ValueError(f"mixed_step must be one of {', '.join(map(repr, MIXED_STEPS))}; got {mixed_step!r}")
 
 
+def resolve_mixed_step(mixed_step: str, impl: str, n_families: int) -> str:
+    """`mixed_step` with "auto" resolved for batches of up to `n_families` families on the resolved
+    physics `impl` ("jax" or "warp"): "union" under "warp" for more than one family (the ML10-size
+    meta-iteration on one GPU: 8.2-8.6 s against 26.7 s family by family, benchmarks/RESULTS.md §7),
+    else "per-family" (on the CPU's jax impl a union step costs 2.5x a family's per env). Other values
+    are returned as they are (checked by `check_mixed_step`)."""
+    check_mixed_step(mixed_step)
+    if mixed_step != "auto":
+        return mixed_step
+    return "union" if impl == "warp" and n_families > 1 else "per-family"
+
+
 def batch_env_factory(impl: str, mixed_step: str = "per-family") -> functools.partial:
     """`(family_names, group_size) -> batch env` on physics `impl` stepping several families as
     `mixed_step` says: `VectorEnv` ("per-family") or `UnionVectorEnv` with the step's cone.
@@ -340,6 +353,8 @@ def batch_env_factory(impl: str, mixed_step: str = "per-family") -> functools.pa
       ValueError: for a bad `mixed_step`.
     """
     check_mixed_step(mixed_step)
+    if mixed_step == "auto":
+        raise ValueError(f"batch_env_factory needs a resolved mixed_step (resolve_mixed_step); got {mixed_step!r}")
     if mixed_step == "per-family":
         return functools.partial(VectorEnv, impl=impl)
     return functools.partial(UnionVectorEnv, impl=impl, cone=UNION_STEP_CONES[mixed_step])
@@ -348,7 +363,9 @@ def batch_env_factory(impl: str, mixed_step: str = "per-family") -> functools.pa
 def with_impl(task_set: TaskSetLike, impl: str, mixed_step: str = "per-family") -> TaskSetLike:
     """`task_set` whose batch envs run on physics implementation `impl` (envs/impls.py), stepping several
     families one physics call per family ("per-family": `envs.VectorEnv`), per union scene ("union":
-    `envs.union.UnionVectorEnv`) or per union on the elliptic cone ("union-elliptic"; `MIXED_STEPS`).
+    `envs.union.UnionVectorEnv`) or per union on the elliptic cone ("union-elliptic"; `MIXED_STEPS`);
+    "auto" is "union" under "warp" where the set has several train or test families, else "per-family"
+    (`resolve_mixed_step`).
 
     A `TaskSet` stepping `envs.VectorEnv`s gets `make_env = VectorEnv(..., impl=impl)` or
     `UnionVectorEnv(..., impl=impl)` ("auto" resolved; "jax" and "per-family" leave it as it is). A task
@@ -365,9 +382,11 @@ def with_impl(task_set: TaskSetLike, impl: str, mixed_step: str = "per-family") 
     name = getattr(task_set, "name", type(task_set).__name__)
     if impl == "warp" and own_envs:
         raise ValueError(f"impl='warp' is for the MJX task families' envs.VectorEnv; task set {name!r} builds envs of its own")
-    if mixed_step != "per-family" and own_envs:
+    if mixed_step not in ("per-family", "auto") and own_envs:
         raise ValueError(f"mixed_step={mixed_step!r} is for the MJX task families' envs.VectorEnv; task set {name!r} builds envs of its own")
     resolved = impls.resolve(impl)
+    n_families = max(len(task_set.train_families), len(task_set.test_families))
+    mixed_step = "per-family" if own_envs else resolve_mixed_step(mixed_step, resolved, n_families)
     if own_envs or (resolved == "jax" and mixed_step == "per-family"):
         return task_set
     if resolved == "warp":
@@ -397,7 +416,7 @@ def get(name: str, seed: int = 0, impl: str = "jax", mixed_step: str = "per-fami
     Built in: "ML1:<task>", "MT1:<task>" (<task> any registered family), "ML10", "MT10", "PAPER", "ML25",
     "MT25", "ML45", "MT50".
     `impl`: the physics of its batch envs, "jax", "warp" or "auto" (`with_impl`; envs/impls.py);
-    `mixed_step`: how they step several families, one of `MIXED_STEPS` (`with_impl`).
+    `mixed_step`: how they step several families, one of `MIXED_STEPS` ("auto" resolved: `with_impl`).
 
     Raises:
       ValueError: naming the allowed names for an unknown set, the known families for an unknown

@@ -35,7 +35,7 @@ META_WORLD_TASKS: tuple[str, ...] = (
 # `envs.impls.CHOICES`, the envs' physics a command may ask for (tests/test_faults.py checks the two agree).
 IMPL_CHOICES: tuple[str, ...] = ("jax", "warp", "auto")
 # `envs.task_sets.MIXED_STEPS`, how a batch of several families is stepped (tests/test_faults.py checks the two agree).
-MIXED_STEP_CHOICES: tuple[str, ...] = ("per-family", "union", "union-elliptic")
+MIXED_STEP_CHOICES: tuple[str, ...] = ("per-family", "union", "union-elliptic", "auto")
 # `envs.task_sets.get` names, one line each (tests/test_faults.py checks them against the envs).
 TASK_SETS: dict[str, str] = {
     "ML1:<task>": "Meta-World ML1: one family, 50 train goals (seed) and 50 test goals (seed + 1), goal hidden",

@@ -94,8 +94,8 @@ class EvalConfig:
       impl: the envs' physics: "jax" (MJX), "warp" (MuJoCo Warp; needs `pip install
         'mjx_maml[warp]'`) or "auto" ("warp" on a GPU where warp-lang is installed, else "jax"),
         whichever the run trained on (envs/impls.py).
-      mixed_step: how the batch envs step several families, "per-family", "union" or "union-elliptic" (as
-        `TrainConfig.mixed_step`), whichever the run trained with.
+      mixed_step: how the batch envs step several families, "per-family", "union", "union-elliptic" or
+        "auto" (as `TrainConfig.mixed_step`), whichever the run trained with.
       compile_cache: JAX's persistent compilation cache directory, so a re-evaluation of the same
         shapes skips MJX's minutes-long CPU compiles; "default": $MJX_MAML_JAX_CACHE or
         ~/.cache/mjx_maml/jax (the tests' cache); empty: off. A process-level setting: the command
@@ -125,7 +125,7 @@ class EvalConfig:
     compile_cache: str = "default"
     inner_lr_scale: float = 1.0
     impl: Literal[cli.IMPL_CHOICES] = "auto"
-    mixed_step: Literal[cli.MIXED_STEP_CHOICES] = "per-family"
+    mixed_step: Literal[cli.MIXED_STEP_CHOICES] = "auto"
     ppo: PPOConfig = PPOConfig()
     metaworld: MetaWorldSettings = MetaWorldSettings()
 

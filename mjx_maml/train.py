@@ -109,8 +109,10 @@ class TrainConfig:
         family, `envs.VectorEnv`), "union" (one per union scene of the families that share a friction
         cone and table, `envs.union.UnionVectorEnv`; a family steps as in its own scene, up to the
         solver's rounding) or "union-elliptic" (one per table, every family on Meta-World's elliptic
-        cone; peg-insert-side's scripted expert drops to 80 % there). The unions are for the GPU under "warp", where ML10's ten family steps per env step
-        are launch-bound (benchmarks/RESULTS.md §7).
+        cone; peg-insert-side's scripted expert drops to 80 % there) or "auto" ("union" under "warp"
+        for a task set of several families, else "per-family"; a --resume keeps the saved run's).
+        The unions are for the GPU under "warp", where ML10's ten family steps per env step are
+        launch-bound (benchmarks/RESULTS.md §7); config.json records the one used.
       maml: MAML-PPO's hyper-parameters.
     """
 
@@ -129,7 +131,7 @@ class TrainConfig:
     num_processes: int = 1
     process_id: int = 0
     impl: Literal[cli.IMPL_CHOICES] = "auto"
-    mixed_step: Literal[cli.MIXED_STEP_CHOICES] = "per-family"
+    mixed_step: Literal[cli.MIXED_STEP_CHOICES] = "auto"
     maml: MAMLConfig = MAMLConfig(meta_batch_size=10, episodes_per_task=4, horizon=150, hidden_sizes=(100, 100))
 
     def __post_init__(self):
@@ -201,8 +203,9 @@ def check_resumable(saved: dict[str, Any], config: TrainConfig) -> None:
 
     before.setdefault("impl", "jax")  # runs saved before --impl existed ran on MJX's JAX physics
     before.setdefault("mixed_step", "per-family")  # and before --mixed-step, family by family
-    if now.get("impl") == "auto":  # a resume with --impl auto runs on the saved run's impl
-        now["impl"] = before["impl"]
+    for key in ("impl", "mixed_step"):  # a resume with "auto" runs on the saved run's impl and mixed step
+        if now.get(key) == "auto":
+            now[key] = before[key]
     keys = [*now, *(k for k in before if k not in now)]
     diffs = [f"{k}: saved {show(before.get(k, absent))}, now {show(now.get(k, absent))}" for k in keys
              if k.split(".")[0] not in RESUMABLE_FIELDS and before.get(k, absent) != now.get(k, absent)]
@@ -355,10 +358,15 @@ def train(config: TrainConfig) -> Path:
         jax.distributed.initialize(config.coordinator_address, config.num_processes, config.process_id)
     mesh = device_mesh(config.devices or None)
     n_devices = mesh.devices.size
-    if config.impl == "auto" and config.resume:
-        config = dataclasses.replace(config, impl=json.loads(config_path.read_text()).get("impl", "jax"))
+    if config.resume:  # "auto" keeps the saved run's physics and mixed step (as `check_resumable`)
+        saved = json.loads(config_path.read_text())
+        if config.impl == "auto":
+            config = dataclasses.replace(config, impl=saved.get("impl", "jax"))
+        if config.mixed_step == "auto":
+            config = dataclasses.replace(config, mixed_step=saved.get("mixed_step", "per-family"))
     task_set = envs.task_sets.get(config.task_set, config.seed, impl=config.impl, mixed_step=config.mixed_step)
-    config = dataclasses.replace(config, impl=envs.task_sets.impl_of(task_set))  # "auto" resolved, for config.json
+    config = dataclasses.replace(config, impl=envs.task_sets.impl_of(task_set),  # "auto" resolved, for config.json
+                                 mixed_step=envs.task_sets.mixed_step_of(task_set))
     families = tuple(task_set.train_families)
     env = task_set.make_env(families, settings.envs_per_family(n_devices))
     learner = algorithm.make_learner(settings, env, task_set, mesh)

@@ -111,10 +111,14 @@ def test_resume_with_a_different_config(finished_run, tmp_path):
 def test_config_json_records_the_impl_used_and_a_resume_keeps_it(finished_run, tmp_path):
     saved = json.loads((finished_run.out_dir / "config.json").read_text())
     assert finished_run.impl == "auto" and saved["impl"] == "jax"  # the point-mass set steps its own (JAX) envs
+    assert finished_run.mixed_step == "auto" and saved["mixed_step"] == "per-family"  # resolved as the impl
     with pytest.raises(ValueError, match="impl must be one of 'jax', 'warp', 'auto'; got 'wrap'"):
         TrainConfig(impl="wrap")
     config = copy_run(finished_run, tmp_path, resume=True, impl="warp")
     with pytest.raises(ValueError, match="impl: saved 'jax', now 'warp'"):
+        train(config)
+    config = dataclasses.replace(config, impl="auto", mixed_step="union")  # "auto" would keep the saved one
+    with pytest.raises(ValueError, match="mixed_step: saved 'per-family', now 'union'"):
         train(config)
 
 

@@ -58,7 +58,8 @@ def test_union_spec_refuses_families_with_different_cones_naming_them():
         (lambda: union.UnionEnv(("reach-v3",), impl="cuda"), "cuda"),
         (lambda: union.UnionVectorEnv(("reach-v3",), 0), "group_size must be >= 1; got 0"),
         (lambda: union.UnionVectorEnv(("reach-v3", "push-v3", "reach-v3"), 1), "each family once"),
-        (lambda: envs.task_sets.get("ML10", mixed_step="joint"), r"mixed_step must be one of 'per-family', 'union', 'union-elliptic'; got 'joint'"),
+        (lambda: envs.task_sets.get("ML10", mixed_step="joint"), r"mixed_step must be one of 'per-family', 'union', 'union-elliptic', 'auto'; got 'joint'"),
+        (lambda: envs.task_sets.batch_env_factory("jax", "auto"), r"needs a resolved mixed_step \(resolve_mixed_step\); got 'auto'"),
     ],
 )
 def test_bad_union_options_raise_naming_the_value(call, message):
@@ -66,15 +67,26 @@ def test_bad_union_options_raise_naming_the_value(call, message):
         call()
 
 
+@pytest.mark.parametrize(
+    ("mixed_step", "impl", "n_families", "resolved"),
+    [("auto", "warp", 10, "union"), ("auto", "warp", 1, "per-family"), ("auto", "jax", 10, "per-family"),
+     ("union", "jax", 1, "union"), ("union-elliptic", "warp", 10, "union-elliptic"), ("per-family", "warp", 10, "per-family")],
+)
+def test_auto_mixed_step_is_the_union_for_several_families_under_warp(mixed_step, impl, n_families, resolved):
+    assert envs.task_sets.resolve_mixed_step(mixed_step, impl, n_families) == resolved
+
+
 def test_train_config_validates_mixed_step():
     from mjx_maml.train import TrainConfig
 
-    with pytest.raises(ValueError, match="mixed_step must be one of 'per-family', 'union', 'union-elliptic'; got 'joint'"):
+    with pytest.raises(ValueError, match="mixed_step must be one of 'per-family', 'union', 'union-elliptic', 'auto'; got 'joint'"):
         TrainConfig(mixed_step="joint")
+    assert TrainConfig().mixed_step == "auto"
     task_set = envs.task_sets.get("ML10", impl="jax", mixed_step="union")
     assert envs.task_sets.mixed_step_of(task_set) == "union"
     assert isinstance(task_set.make_env(("reach-v3", "push-v3"), 1), union.UnionVectorEnv)
     assert envs.task_sets.mixed_step_of(envs.task_sets.get("ML10")) == "per-family"
+    assert envs.task_sets.mixed_step_of(envs.task_sets.get("ML10", impl="jax", mixed_step="auto")) == "per-family"
     elliptic = envs.task_sets.get("ML10", impl="jax", mixed_step="union-elliptic")
     assert envs.task_sets.mixed_step_of(elliptic) == "union-elliptic"
     assert len(elliptic.make_env(elliptic.train_families, 1).unions) == 1  # ML10's families share the basic table
