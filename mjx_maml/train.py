@@ -192,20 +192,27 @@ def flatten(tree: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     return flat
 
 
+# The choices a config may leave "auto" and a resume takes from the saved run, with the value of runs
+# saved before the option existed (MJX's JAX physics, family by family).
+AUTO_FROM_SAVED: dict[str, str] = {"impl": "jax", "mixed_step": "per-family"}
+
+
+def with_saved_choices(config: TrainConfig, saved: dict[str, Any]) -> TrainConfig:
+    """`config` with each "auto" of `AUTO_FROM_SAVED` replaced by the saved run's choice (a resume runs
+    on the saved run's physics and mixed step)."""
+    return dataclasses.replace(config, **{key: saved.get(key, old) for key, old in AUTO_FROM_SAVED.items()
+                                          if getattr(config, key) == "auto"})
+
+
 def check_resumable(saved: dict[str, Any], config: TrainConfig) -> None:
     """Raises ValueError naming every numbers-changing field (dotted, e.g. `maml.outer_lr`) whose value
     differs from the saved run's."""
     absent = object()
-    now, before = flatten(config_json(config)), flatten(saved)
+    now, before = flatten(config_json(with_saved_choices(config, saved))), {**AUTO_FROM_SAVED, **flatten(saved)}
 
     def show(value: Any) -> str:
         return "(absent)" if value is absent else repr(value)
 
-    before.setdefault("impl", "jax")  # runs saved before --impl existed ran on MJX's JAX physics
-    before.setdefault("mixed_step", "per-family")  # and before --mixed-step, family by family
-    for key in ("impl", "mixed_step"):  # a resume with "auto" runs on the saved run's impl and mixed step
-        if now.get(key) == "auto":
-            now[key] = before[key]
     keys = [*now, *(k for k in before if k not in now)]
     diffs = [f"{k}: saved {show(before.get(k, absent))}, now {show(now.get(k, absent))}" for k in keys
              if k.split(".")[0] not in RESUMABLE_FIELDS and before.get(k, absent) != now.get(k, absent)]
@@ -358,12 +365,8 @@ def train(config: TrainConfig) -> Path:
         jax.distributed.initialize(config.coordinator_address, config.num_processes, config.process_id)
     mesh = device_mesh(config.devices or None)
     n_devices = mesh.devices.size
-    if config.resume:  # "auto" keeps the saved run's physics and mixed step (as `check_resumable`)
-        saved = json.loads(config_path.read_text())
-        if config.impl == "auto":
-            config = dataclasses.replace(config, impl=saved.get("impl", "jax"))
-        if config.mixed_step == "auto":
-            config = dataclasses.replace(config, mixed_step=saved.get("mixed_step", "per-family"))
+    if config.resume:
+        config = with_saved_choices(config, json.loads(config_path.read_text()))
     task_set = envs.task_sets.get(config.task_set, config.seed, impl=config.impl, mixed_step=config.mixed_step)
     config = dataclasses.replace(config, impl=envs.task_sets.impl_of(task_set),  # "auto" resolved, for config.json
                                  mixed_step=envs.task_sets.mixed_step_of(task_set))
