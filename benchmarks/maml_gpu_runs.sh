@@ -21,7 +21,8 @@
 # family (20 in all) x 10 episodes x 500 steps per phase, the default settings, `--impl warp --mixed-step union`,
 # until ITERATIONS (default 1000) meta-iterations; PAPER then meta-tested as Table II (30 test variants per
 # family, 5 fresh-data steps), ML10 with Meta-World's protocol. Set ITERATIONS to the count reached by the
-# call before plus what fits, so that training ends inside the call and the meta-test follows in it.
+# call before plus what fits, so that training ends inside the call and the meta-test follows in it
+# (PAPER_ITERATIONS / ML10_ITERATIONS: one run's count, where the two runs stand at different iterations).
 set -u
 train_budget=${TRAIN_BUDGET_S:-380}
 impl=${IMPL:-jax}
@@ -29,12 +30,12 @@ job="bash benchmarks/gpu_train_job.sh"
 test50() { echo "--variants 50 --adapt-steps 5 --report-steps 0 1 5 --no-baseline --impl $impl --seed $1"; }
 reach="--task-set ML1:reach-v3 --preset large --iterations 45 --checkpoint-every 5 --impl $impl"
 wide="--imports examples.wide_goals ${reach/ML1:reach-v3/ML1W:reach-v3}"  # ML1's test goals, 1 000 training goals
-scale="--meta-batch-size 2 --episodes-per-task 10 --horizon 500 --iterations ${ITERATIONS:-1000} --checkpoint-every 5 --impl warp --mixed-step union"
+scale="--meta-batch-size 2 --episodes-per-task 10 --horizon 500 --checkpoint-every 5 --impl warp --mixed-step union"
 push="--task-set ML1:push-v3 --meta-batch-size 20 --episodes-per-task 10 --iterations 80 --checkpoint-every 5 --impl $impl"
 case "${SET:-$impl}" in
   table2) root=gpu-table2 runs=(
-  "$job runs/gpu-table2/paper $train_budget '--variants 30 --adapt-steps 5 --no-baseline --impl warp --seed 0' --task-set PAPER $scale"
-  "$job runs/gpu-table2/ml10 $train_budget '--protocol metaworld --no-baseline --impl warp --seed 0' --task-set ML10 $scale"
+  "$job runs/gpu-table2/paper $train_budget '--variants 30 --adapt-steps 5 --no-baseline --impl warp --seed 0' --task-set PAPER $scale --iterations ${PAPER_ITERATIONS:-${ITERATIONS:-1000}}"
+  "$job runs/gpu-table2/ml10 $train_budget '--protocol metaworld --no-baseline --impl warp --seed 0' --task-set ML10 $scale --iterations ${ML10_ITERATIONS:-${ITERATIONS:-1000}}"
   ) ;;
   jax) root=gpu runs=(
   "$job runs/gpu/reach-mb40-e20 $train_budget '$(test50 0)' $reach --meta-batch-size 40"

@@ -68,14 +68,23 @@ observable; ``SawyerDrawerCloseV3Policy`` until the first success, then the cons
 as passed), ``hand`` (obs[0:3]), ``obs``, ``drawer_q`` (qpos of ``goal_slidey``), ``reward``, ``success``;
 ``rand_vec`` (3,), ``first_success_step``, ``meta``.
 
+``handle-pull-v3_housing_push.npz`` (``--only housing_push``; benchmarks/RESULTS.md §15): one handle-pull-v3
+episode (``MT1(task, seed).train_tasks[0]``, goal observable) whose hand goes to ``HOUSING_PUSH_WAYPOINT``
+(16 cm to the +x side of the housing, z 0.12, fingers closed) and then pushes at full speed in -x into the
+housing's side wall for 60 steps. Per step (160, ...): ``action`` (float32 as passed), ``hand`` (obs[0:3]);
+``rand_vec`` (3,), ``meta``.
+
 ``noisy_expert.json`` (``--only noisy_expert``; issue 19 item 5): the scripted expert with pre-drawn
 Gaussian action noise, per set of ``NOISY_SETS`` (push-v3 and shelf-place-v3 on the first 20 MT1(seed=0)
-train tasks; push-v3's issue-19 task with 20 noise draws): action = float32(policy(obs) + noise[t]),
-noise = ``np.random.default_rng([0, crc32(task), e]).normal(0, 0.1, (500, 4))`` for episode e (so the
-same noise can be fed to ours), goal observable, success at any step of 500; success rate,
-first-success steps, task vectors and each episode's sum |noise| (to check the noise is the same).
+train tasks; push-v3's issue-19 task with 20 noise draws; handle-pull-v3 on the first 20 train tasks with
+noise of std 1, which exercises the handle's contacts as an exploring policy does): action =
+float32(policy(obs) + noise[t]), noise = ``np.random.default_rng([0, crc32(task), e]).normal(0, sigma,
+(500, 4))`` for episode e (so the same noise can be fed to ours; sigma 0.1 unless the set names its own),
+goal observable, success at any step of 500; per set its sigma, success rate, first-success steps, task
+vectors and each episode's sum |noise| (to check the noise is the same).
 
-With ``--merge`` the three shared files (``tasksets.npz``, ``scripted_success.json``, ``settle.json``)
+With ``--merge`` the four shared files (``tasksets.npz``, ``scripted_success.json``, ``settle.json``,
+``noisy_expert.json``)
 keep the entries of the tasks not given and replace those of the tasks given (``tasksets.npz``'s entries of the
 benchmarks are recorded again each time); without it they are rewritten for exactly ``--tasks``.
 
@@ -762,12 +771,59 @@ def record_push_on(out_dir, seed=0):
           f"drawer q {arrays['drawer_q'][-1]:.4f}", flush=True)
 
 
+# The housing-push episode of handle-pull-v3 (see the module docstring): waypoint relative to the housing (m)
+# and the constant push that follows it.
+HOUSING_PUSH_WAYPOINT = (0.16, 0.0, None)  # 16 cm to the housing's +x side, its y; z absolute below
+HOUSING_PUSH_Z = 0.12
+HOUSING_PUSH_ACTION = (-1.0, 0.0, 0.0, 1.0)  # full speed -x, fingers closed
+HOUSING_PUSH_STEPS = (100, 60)  # steps to the waypoint, steps of the push
+
+
+def record_housing_push(out_dir, seed=0):
+    """handle-pull-v3: the hand driven against the side of the handle's housing (see the module docstring)."""
+    name = "handle-pull-v3"
+    mt1 = metaworld.MT1(name, seed=seed)
+    env = make_env(mt1, name)
+    env.set_task(mt1.train_tasks[0])
+    obs, _ = env.reset()
+    box = np.asarray(env._last_rand_vec, dtype=np.float64)
+    waypoint = np.array([box[0] + HOUSING_PUSH_WAYPOINT[0], box[1] + HOUSING_PUSH_WAYPOINT[1], HOUSING_PUSH_Z])
+    steps = {k: [] for k in ("action", "hand")}
+    to_waypoint, pushing = HOUSING_PUSH_STEPS
+    for t in range(to_waypoint + pushing):
+        if t < to_waypoint:  # a proportional controller to the waypoint, clipped as the env clips
+            action = np.clip(np.r_[(waypoint - obs[0:3]) * 10.0, 1.0], -1.0, 1.0).astype(np.float32)
+        else:
+            action = np.asarray(HOUSING_PUSH_ACTION, dtype=np.float32)
+        obs, _reward, _term, _trunc, _info = env.step(action)
+        steps["action"].append(np.array(action, dtype=np.float64))
+        steps["hand"].append(np.array(obs[0:3], dtype=np.float64))
+    env.close()
+    meta = {"task": name, "versions": versions(), "seed": seed, "rand_vec": box.tolist(), "waypoint": waypoint.tolist(),
+            "push_action": list(HOUSING_PUSH_ACTION), "steps": list(HOUSING_PUSH_STEPS),
+            "protocol": ("MT1(task, seed).train_tasks[0] (goal observable); to the waypoint by action = "
+                         "clip(10 (waypoint - hand), -1, 1) with the fingers closed, then push_action")}
+    arrays = {k: np.stack(v) for k, v in steps.items()}
+    arrays.update(rand_vec=box, meta=np.array(json.dumps(meta)))
+    path = os.path.join(out_dir, f"{name}_housing_push.npz")
+    np.savez_compressed(path, **arrays)
+    print(f"[housing_push] {path}: hand at the waypoint {np.round(arrays['hand'][to_waypoint - 1], 4).tolist()}, "
+          f"after the push {np.round(arrays['hand'][-1], 4).tolist()}", flush=True)
+
+
 NOISY_SIGMA = 0.1  # std of the Gaussian action noise of the noisy-expert protocol (issue 19 item 5)
-# The noisy-expert task sets: (family, set name, task vectors or None for MT1(family, 0).train_tasks[:n]).
-# "issue19": the one push task of GitHub issue 19 item 5 (object (0.066, 0.694), goal (-0.054, 0.866)) that
-# failed in ours under noise, run with 20 noise draws (episode e draws noise e).
+# The noisy-expert task sets: (family, set name, task vectors or None for MT1(family, 0).train_tasks[:n], noise
+# std). "issue19": the one push task of GitHub issue 19 item 5 (object (0.066, 0.694), goal (-0.054, 0.866))
+# that failed in ours under noise, run with 20 noise draws (episode e draws noise e). "mt1-sigma1": noise of
+# std 1 (the action's whole range), under which the fingers meet the handle's housing and slip on its grip
+# as an exploring policy's do (benchmarks/RESULTS.md §15).
 ISSUE19_PUSH = (0.066, 0.694, 0.02, -0.054, 0.866, 0.015)
-NOISY_SETS = (("push-v3", "mt1", None), ("push-v3", "issue19", ISSUE19_PUSH), ("shelf-place-v3", "mt1", None))
+NOISY_SETS = (
+    ("push-v3", "mt1", None, NOISY_SIGMA),
+    ("push-v3", "issue19", ISSUE19_PUSH, NOISY_SIGMA),
+    ("shelf-place-v3", "mt1", None, NOISY_SIGMA),
+    ("handle-pull-v3", "mt1-sigma1", None, 1.0),
+)
 
 
 def noisy_expert_noise(name, e, seed=0, sigma=NOISY_SIGMA, steps=MAX_PATH):
@@ -775,26 +831,33 @@ def noisy_expert_noise(name, e, seed=0, sigma=NOISY_SIGMA, steps=MAX_PATH):
     return np.random.default_rng([seed, zlib.crc32(name.encode()), e]).normal(0.0, sigma, size=(steps, 4))
 
 
-def noisy_expert(names, out_dir, n_tasks=20, task_seed=0, noise_seed=0, sigma=NOISY_SIGMA,
-                 path_name="noisy_expert.json"):
-    """The scripted expert with pre-drawn Gaussian action noise on NOISY_SETS (see the module docstring)."""
+def noisy_expert(names, out_dir, n_tasks=20, task_seed=0, noise_seed=0, path_name="noisy_expert.json", merge=False):
+    """The scripted expert with pre-drawn Gaussian action noise on NOISY_SETS (see the module docstring).
+
+    With `merge` the sets of the families not in `names` are kept from the existing file."""
     t0 = time.time()
+    path = os.path.join(out_dir, path_name)
+    kept = {}
+    if merge and os.path.exists(path):
+        with open(path) as f:
+            kept = {k: v for k, v in json.load(f)["sets"].items() if v["task"] not in names}
     result = {
         "meta": {
             "versions": versions(),
-            "sigma": sigma,
+            "sigma": NOISY_SIGMA,
             "noise_seed": noise_seed,
             "task_seed": task_seed,
             "protocol": (f"episode e of a set: task vector rand_vec[e] (set 'mt1': MT1(task, seed={task_seed})."
                          f"train_tasks[:{n_tasks}]; otherwise one fixed vector), goal observable; action = "
                          "float32(policy(obs) + noise[t]) passed unclipped, noise = np.random.default_rng("
-                         "[noise_seed, crc32(task), e]).normal(0, sigma, (500, 4)); <= 500 steps, success at "
-                         "any step (the episode ends at the first success)"),
+                         "[noise_seed, crc32(task), e]).normal(0, sigma, (500, 4)) with the set's sigma (meta's "
+                         "sigma where a set names none); <= 500 steps, success at any step (the episode ends at "
+                         "the first success)"),
             "first_success_step_note": "1-based number of env.step calls, -1 if never in 500",
         },
-        "sets": {},
+        "sets": kept,
     }
-    for name, set_name, vector in NOISY_SETS:
+    for name, set_name, vector, sigma in NOISY_SETS:
         if name not in names:
             continue
         mt1 = metaworld.MT1(name, seed=task_seed)
@@ -819,6 +882,7 @@ def noisy_expert(names, out_dir, n_tasks=20, task_seed=0, noise_seed=0, sigma=NO
             "task": name,
             "policy": type(policy).__name__,
             "n_episodes": n_tasks,
+            "sigma": sigma,
             "success_rate": len(ok) / n_tasks,
             "first_success_steps": steps,
             "rand_vec": vecs,
@@ -826,7 +890,6 @@ def noisy_expert(names, out_dir, n_tasks=20, task_seed=0, noise_seed=0, sigma=NO
         }
         print(f"[noisy] {name}/{set_name}: success {len(ok)}/{n_tasks}, steps {steps} ({time.time() - t0:.0f}s)",
               flush=True)
-    path = os.path.join(out_dir, path_name)
     with open(path, "w") as f:
         json.dump(result, f, indent=1, sort_keys=True)
     return result
@@ -843,11 +906,11 @@ def main(argv=None):
     p.add_argument("--p-random", type=float, default=0.3)
     p.add_argument("--scripted-episodes", type=int, default=20)
     p.add_argument("--only", nargs="+",
-                   choices=["trajectories", "tasksets", "scripted", "settle", "push_on", "noisy_expert"],
+                   choices=["trajectories", "tasksets", "scripted", "settle", "push_on", "noisy_expert", "housing_push"],
                    default=["trajectories", "tasksets", "scripted", "settle", "push_on"])
     p.add_argument("--merge", action="store_true",
                    help="keep the other tasks' entries of the shared files (tasksets.npz, scripted_success.json, "
-                        "settle.json) instead of rewriting them for exactly --tasks")
+                        "settle.json, noisy_expert.json) instead of rewriting them for exactly --tasks")
     args = p.parse_args(argv)
     for t in args.tasks:
         if t not in ENV_POLICY_MAP:
@@ -866,8 +929,10 @@ def main(argv=None):
         settle(args.tasks, args.out, merge=args.merge)
     if "push_on" in args.only and "drawer-close-v3" in args.tasks:
         record_push_on(args.out, args.seed)
+    if "housing_push" in args.only and "handle-pull-v3" in args.tasks:
+        record_housing_push(args.out, args.seed)
     if "noisy_expert" in args.only:
-        noisy_expert(args.tasks, args.out, n_tasks=args.scripted_episodes)
+        noisy_expert(args.tasks, args.out, n_tasks=args.scripted_episodes, merge=args.merge)
     if summary:
         total = sum(v["size"] for v in summary.values())
         print(f"trajectory files: {total / 1024:.0f} KB total")

@@ -343,7 +343,14 @@ NOISY_STEPS = 3  # a first success "at Meta-World's step": within this many step
 # Per set: (success-rate margin below Meta-World's, episodes that must succeed at Meta-World's step or None).
 # shelf-place is strict (benchmarks/RESULTS.md §13): 20/20 as in Meta-World, 18 at its step (tasks 5 and 14
 # take another path: 104 vs 145 and 113 vs 98).
-NOISY_CHECKS = {"push-v3/issue19": (NOISY_TOLERANCE, None), "push-v3/mt1": (NOISY_TOLERANCE, None), "shelf-place-v3/mt1": (0.0, 18)}
+NOISY_CHECKS = {
+    "push-v3/issue19": (NOISY_TOLERANCE, None),
+    "push-v3/mt1": (NOISY_TOLERANCE, None),
+    "shelf-place-v3/mt1": (0.0, 18),
+    # handle-pull under noise of std 1 (the action's whole range), whose fingers meet the housing and the
+    # grip as an exploring policy's do: Meta-World 19 of 20 (benchmarks/RESULTS.md §15).
+    "handle-pull-v3/mt1-sigma1": (NOISY_TOLERANCE, None),
+}
 
 
 def _noisy_expert_set(key: str) -> dict:
@@ -356,15 +363,17 @@ def _noisy_expert_set(key: str) -> dict:
     [
         "push-v3/issue19",
         "shelf-place-v3/mt1",
+        "handle-pull-v3/mt1-sigma1",
         pytest.param("push-v3/mt1", marks=pytest.mark.slow),
     ],
 )
 def test_noisy_expert_success_matches_recorded_metaworld(get_family_env, key):
-    """Meta-World's expert with the same pre-drawn N(0, 0.1) action noise as recorded in Meta-World.
+    """Meta-World's expert with the same pre-drawn N(0, sigma) action noise as recorded in Meta-World.
 
     `noisy_expert.json` (scripts/record_metaworld_reference.py --only noisy_expert; issue 19 item 5): per
     set, 20 episodes, episode e on task vector rand_vec[e] with noise `default_rng([0, crc32(task), e])
-    .normal(0, 0.1, (500, 4))` added to the expert's action; success at any step of 500. Ours must reach
+    .normal(0, sigma, (500, 4))` added to the expert's action (sigma 0.1, the handle-pull set's 1); success
+    at any step of 500. Ours must reach
     Meta-World's success rate within the set's margin in NOISY_CHECKS (shelf-place: equal) and, where it
     names a count, that many episodes must succeed within NOISY_STEPS of Meta-World's step.
     "push-v3/issue19" is the issue's push task under 20 noise draws (before the fix, benchmarks/RESULTS.md
@@ -380,7 +389,7 @@ def test_noisy_expert_success_matches_recorded_metaworld(get_family_env, key):
     n = len(ref["rand_vec"])
     assert n == BATCH, f"{key}: {n} episodes recorded, the family env has {BATCH}"
     noise = np.stack([
-        np.random.default_rng([meta["noise_seed"], zlib.crc32(name.encode()), e]).normal(0.0, meta["sigma"], (envs.EPISODE_LENGTH, 4))
+        np.random.default_rng([meta["noise_seed"], zlib.crc32(name.encode()), e]).normal(0.0, ref.get("sigma", meta["sigma"]), (envs.EPISODE_LENGTH, 4))
         for e in range(n)
     ])
     np.testing.assert_allclose(np.abs(noise).sum(axis=(1, 2)), ref["noise_abs_sum"], rtol=1e-9)  # same draws
@@ -442,3 +451,29 @@ def test_stick_push_touching_matches_recorded_metaworld():
     read = (ref["obs"][..., 3] > 0) & (ref["obs"][..., 6] - 0.01 > ref["stick_init_pos"][:, None, 2])
     assert read.sum() >= 100, f"only {read.sum()} recorded steps where success reads touching"
     np.testing.assert_array_equal(ours[read], ref["info_grasp_success"][read] > 0)
+
+
+def test_handle_housing_stops_the_hand_as_in_recorded_metaworld():
+    """The hand pushed into the side of handle-pull's housing stops at its wall, as in Meta-World.
+
+    Meta-World's recorded episode (scripts/record_metaworld_reference.py, `record_housing_push`): the hand goes
+    to 16 cm beside the housing's +x wall (fingers closed), then pushes at full speed in -x for 60 steps and
+    stops at x 0.1125 against Meta-World's hull `handle_press_col1` (its hand mesh first, then the fingers).
+    Replayed action by action: ours must stay within 3 cm of Meta-World's hand at every step (ours is at
+    x 0.095 after the 60 steps: only the fingers meet the hull's box here, on the pyramidal cone, and the
+    hand's mesh is not a collider). Before the housing collided (benchmarks/RESULTS.md §15) the hand passed
+    through it, 49 cm off by the last step.
+    """
+    with np.load(DATA / "handle-pull-v3_housing_push.npz") as data:
+        ref = dict(data)
+    name = "handle-pull-v3"
+    env = envs.make(name)
+    task = jax.tree.map(lambda a: a[0], envs.make_tasks(name, ref["rand_vec"][None], goal_observable=True))
+    state = jax.jit(env.reset)(jax.random.PRNGKey(0), task)
+
+    def body(state, action):
+        state = env.step(state, action)
+        return state, state.obs[0:3]
+
+    _, hand = jax.jit(lambda s, a: jax.lax.scan(body, s, a))(state, jnp.asarray(ref["action"], jnp.float32))
+    np.testing.assert_allclose(np.asarray(hand), ref["hand"], atol=0.03, rtol=0)

@@ -12,17 +12,37 @@ from envs.sawyer import SawyerEnv
 
 # The housing (`box` -> `hdlprs`) is a fixture placed per task (its `body_pos`); the handle slides on it. The
 # grip cylinder (r 2.2 cm, half-length 7 cm along x) is a capsule of the same radius and straight length
-# for the fingers (MJX has no box-cylinder collision); the housing's hulls are visual (out of reach of
-# the fingers in front of and below the handle). Measured in Meta-World under the scripted policies of
-# handle-press, handle-press-side and handle-pull-side: the only contacts are claws/pads against the
-# lever box and the grip.
+# for the fingers (MJX has no box-cylinder collision). The housing collides with the fingers as in
+# Meta-World: each of its three convex hulls (Meta-World's meshes handle_press_col1/2/3: the two side walls
+# and the block behind the lever's slot) is its bounding box here, which is exact but for the housing's
+# rounded front-top edge (a quarter circle of r 12.5 cm on the side walls, ~2 cm on the centre block),
+# where the box stands out. Measured in Meta-World (benchmarks/RESULTS.md §15): under the scripted
+# policies only the claws/pads touch the lever box and the grip, but exploratory motion meets the
+# housing too; before the hulls collided here a hand pushed into the housing went through it. Not
+# modelled, as measured costs (RESULTS §15): the hulls' exact meshes (box-mesh pairs: the handle step ~6x
+# slower on the CPU), Meta-World's elliptic cone and condim 4 (with the housing pairs ~2.5x slower again;
+# under the pyramidal cone a finger sinks ~1 cm deeper into the grip than Meta-World's under large
+# action noise), the hand mesh's and the table's contacts with the fingers' exploration.
 # Meta-World's `hdlprs_col` class: friction 1/0.005/0.0001, solref (0.01, 1), solimp (0.99, 0.99, 0.01).
 _COL = scene.object_contact()
+# Meta-World's three housing hulls (meshes handle_press_col1/2/3) by their bounds (m) in the `hdlprs` frame (= the
+# `box` body's frame), read from its compiled model to 0.1 mm: (low corner, high corner).
+HOUSING_HULL_BOUNDS = {
+    "hdlprs_col1": ((0.0343, -0.11, 0.0), (0.0863, 0.11, 0.2197)),  # the +x side wall
+    "hdlprs_col2": ((-0.0867, -0.11, 0.0), (-0.0347, 0.11, 0.2197)),  # the -x side wall
+    "hdlprs_col3": ((-0.0352, -0.0546, 0.0), (0.0347, 0.11, 0.2197)),  # the block behind the lever's slot
+}
+_HOUSING = "".join(
+    f'<geom name="{name}" type="box" pos="{" ".join(f"{(a + b) / 2:.5f}" for a, b in zip(lo, hi))}" '
+    f'size="{" ".join(f"{(b - a) / 2:.5f}" for a, b in zip(lo, hi))}" rgba="0.3 0.3 0.3 0" {_COL}/>'
+    for name, (lo, hi) in HOUSING_HULL_BOUNDS.items()
+)
 _HANDLE_BODY = f"""
       <geom type="box" pos="0 0.006 0.104" size="0.06 0.09 0.1" rgba="0.3 0.3 0.3 1" contype="0" conaffinity="0"/>
       <site name="goalPress" pos="0 -0.216 0.075" size="0.005"/>
       <site name="goalPull" pos="0 -0.216 0.172" size="0.005"/>
       <body name="hdlprs">
+        {_HOUSING}
         <body name="handle_link" pos="0 -0.05 0.15">
           <inertial pos="0 -0.1235 0" quat="0.499834 0.499834 -0.500166 0.500166" mass="0.002"
                     diaginertia="7.58316651e-06 5.76983349e-06 2.136e-06"/>
@@ -39,7 +59,7 @@ _HANDLE_BODY = f"""
 HANDLE_BODIES = f'<body name="box" pos="0 0.88 0">{_HANDLE_BODY}</body>'  # sawyer_handle_press.xml
 # sawyer_handle_press_sideways.xml: the housing turned 1.57 rad about z, the handle pointing along +x.
 SIDEWAYS_HANDLE_BODIES = f'<body name="box" pos="-0.4 0.6 0" euler="0 0 1.57">{_HANDLE_BODY}</body>'
-HANDLE_PAIRS = scene.finger_pairs("handle_lever", "handle_grip")
+HANDLE_PAIRS = scene.finger_pairs("handle_lever", "handle_grip", *HOUSING_HULL_BOUNDS)
 
 
 class HandleEnv(SawyerEnv):
