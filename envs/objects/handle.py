@@ -18,11 +18,12 @@ from envs.sawyer import SawyerEnv
 # rounded front-top edge (a quarter circle of r 12.5 cm on the side walls, ~2 cm on the centre block),
 # where the box stands out. Measured in Meta-World (benchmarks/RESULTS.md §15): under the scripted
 # policies only the claws/pads touch the lever box and the grip, but exploratory motion meets the
-# housing too; before the hulls collided here a hand pushed into the housing went through it. Not
-# modelled, as measured costs (RESULTS §15): the hulls' exact meshes (box-mesh pairs: the handle step ~6x
-# slower on the CPU), Meta-World's elliptic cone and condim 4 (with the housing pairs ~2.5x slower again;
-# under the pyramidal cone a finger sinks ~1 cm deeper into the grip than Meta-World's under large
-# action noise), the hand mesh's and the table's contacts with the fingers' exploration.
+# housing too; before the hulls collided here a hand pushed into the housing went through it. Left out
+# for their measured cost (RESULTS §15; with these boxes the handle step is 1.6-1.8x slower on the CPU than
+# without the housing): the hulls' exact meshes (box-mesh pairs: 3.3x slower again), Meta-World's
+# elliptic cone and condim 4 (3.2x slower again; under the pyramidal cone a finger sinks ~1 cm deeper
+# into the grip than Meta-World's under large action noise), the hand's mesh against the hulls and the
+# fingers against the table.
 # Meta-World's `hdlprs_col` class: friction 1/0.005/0.0001, solref (0.01, 1), solimp (0.99, 0.99, 0.01).
 _COL = scene.object_contact()
 # Meta-World's three housing hulls (meshes handle_press_col1/2/3) by their bounds (m) in the `hdlprs` frame (= the
