@@ -304,6 +304,21 @@ def test_benchmark_family_lists_equal_metaworld():
     assert set(task_sets.MT50) == set(task_sets.ML45_TRAIN + task_sets.ML45_TEST)
 
 
+def _replay(name: str, ref: dict, read):
+    """Replays a recorded Meta-World episode's actions (`ref["action"]`, from `ref["rand_vec"]`, goal observable)
+    in ours, one env; returns `read(state)` after every step, stacked over steps (NumPy)."""
+    env = envs.make(name)
+    task = jax.tree.map(lambda a: a[0], envs.make_tasks(name, ref["rand_vec"][None], goal_observable=True))
+    state = jax.jit(env.reset)(jax.random.PRNGKey(0), task)
+
+    def body(state, action):
+        state = env.step(state, action)
+        return state, read(state)
+
+    _, out = jax.jit(lambda s, a: jax.lax.scan(body, s, a))(state, jnp.asarray(ref["action"], jnp.float32))
+    return jax.tree.map(np.asarray, out)
+
+
 def test_drawer_close_push_on_matches_recorded_metaworld():
     """A policy that keeps pushing after closing (benchmarks/RESULTS.md §12): the hand stays at the shut drawer.
 
@@ -317,21 +332,11 @@ def test_drawer_close_push_on_matches_recorded_metaworld():
     1 cm. Before the case collided (commit history), the hand went into the case (y 0.90) and the drawer
     reopened to q -0.027 (3.2 cm off).
     """
-    path = DATA / "drawer-close-v3_push_on.npz"
-    with np.load(path) as data:
+    with np.load(DATA / "drawer-close-v3_push_on.npz") as data:
         ref = dict(data)
     name = "drawer-close-v3"
-    env = envs.make(name)
-    qadr = env.qpos_address("goal_slidey")
-    task = jax.tree.map(lambda a: a[0], envs.make_tasks(name, ref["rand_vec"][None], goal_observable=True))
-    state = jax.jit(env.reset)(jax.random.PRNGKey(0), task)
-
-    def body(state, action):
-        state = env.step(state, action)
-        return state, (state.obs[0:3], state.data.qpos[qadr], state.reward)
-
-    _, (hand, q, reward) = jax.jit(lambda s, a: jax.lax.scan(body, s, a))(state, jnp.asarray(ref["action"], jnp.float32))
-    hand, q, reward = np.asarray(hand), np.asarray(q), np.asarray(reward)
+    qadr = envs.make(name).qpos_address("goal_slidey")
+    hand, q, reward = _replay(name, ref, lambda state: (state.obs[0:3], state.data.qpos[qadr], state.reward))
     np.testing.assert_allclose(reward[150:], ref["reward"][150:], atol=1e-5, rtol=0)
     np.testing.assert_allclose(reward.sum(), ref["reward"].sum(), rtol=0.01)
     np.testing.assert_allclose(hand, ref["hand"], atol=0.05, rtol=0)
@@ -373,9 +378,9 @@ def test_noisy_expert_success_matches_recorded_metaworld(get_family_env, key):
     `noisy_expert.json` (scripts/record_metaworld_reference.py --only noisy_expert; issue 19 item 5): per
     set, 20 episodes, episode e on task vector rand_vec[e] with noise `default_rng([0, crc32(task), e])
     .normal(0, sigma, (500, 4))` added to the expert's action (sigma 0.1, the handle-pull set's 1); success
-    at any step of 500. Ours must reach
-    Meta-World's success rate within the set's margin in NOISY_CHECKS (shelf-place: equal) and, where it
-    names a count, that many episodes must succeed within NOISY_STEPS of Meta-World's step.
+    at any step of 500. Ours must reach Meta-World's success rate within the set's margin in NOISY_CHECKS
+    (shelf-place: equal) and, where it names a count, that many episodes must succeed within NOISY_STEPS
+    of Meta-World's step.
     "push-v3/issue19" is the issue's push task under 20 noise draws (before the fix, benchmarks/RESULTS.md
     §13: 16/20 here against Meta-World's 20/20); shelf-place was 19/20 before its fix (task 14 failed).
     """
@@ -466,14 +471,5 @@ def test_handle_housing_stops_the_hand_as_in_recorded_metaworld():
     """
     with np.load(DATA / "handle-pull-v3_housing_push.npz") as data:
         ref = dict(data)
-    name = "handle-pull-v3"
-    env = envs.make(name)
-    task = jax.tree.map(lambda a: a[0], envs.make_tasks(name, ref["rand_vec"][None], goal_observable=True))
-    state = jax.jit(env.reset)(jax.random.PRNGKey(0), task)
-
-    def body(state, action):
-        state = env.step(state, action)
-        return state, state.obs[0:3]
-
-    _, hand = jax.jit(lambda s, a: jax.lax.scan(body, s, a))(state, jnp.asarray(ref["action"], jnp.float32))
-    np.testing.assert_allclose(np.asarray(hand), ref["hand"], atol=0.03, rtol=0)
+    hand = _replay("handle-pull-v3", ref, lambda state: state.obs[0:3])
+    np.testing.assert_allclose(hand, ref["hand"], atol=0.03, rtol=0)
