@@ -1,5 +1,5 @@
 """Our env's side: replays the Meta-World action sequences of mw_traj.npz open loop (same task vector, goal
-observable) and compares.  Usage: python ours_replay.py REPO_ROOT TAG  (REPO_ROOT=/work/main or a scratch copy)."""
+observable) and compares.  Usage: python ours_replay.py REPO_ROOT TAG  (REPO_ROOT: this repository, ".", or a scratch copy of it)."""
 import os
 PROBE_DIR = os.environ.get("HANDLE_PROBE_DIR", "runs/handle_probe")  # where the probe reads and writes
 import json, sys, time
