@@ -773,8 +773,7 @@ def record_push_on(out_dir, seed=0):
 
 # The housing-push episode of handle-pull-v3 (see the module docstring): waypoint relative to the housing (m)
 # and the constant push that follows it.
-HOUSING_PUSH_WAYPOINT = (0.16, 0.0, None)  # 16 cm to the housing's +x side, its y; z absolute below
-HOUSING_PUSH_Z = 0.12
+HOUSING_PUSH_WAYPOINT = (0.16, 0.0, 0.12)  # x, y from the housing (16 cm to its +x side, its y); z absolute
 HOUSING_PUSH_ACTION = (-1.0, 0.0, 0.0, 1.0)  # full speed -x, fingers closed
 HOUSING_PUSH_STEPS = (100, 60)  # steps to the waypoint, steps of the push
 
@@ -787,7 +786,7 @@ def record_housing_push(out_dir, seed=0):
     env.set_task(mt1.train_tasks[0])
     obs, _ = env.reset()
     box = np.asarray(env._last_rand_vec, dtype=np.float64)
-    waypoint = np.array([box[0] + HOUSING_PUSH_WAYPOINT[0], box[1] + HOUSING_PUSH_WAYPOINT[1], HOUSING_PUSH_Z])
+    waypoint = np.array(HOUSING_PUSH_WAYPOINT) + np.array([box[0], box[1], 0.0])
     steps = {k: [] for k in ("action", "hand")}
     to_waypoint, pushing = HOUSING_PUSH_STEPS
     for t in range(to_waypoint + pushing):

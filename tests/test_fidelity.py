@@ -304,11 +304,10 @@ def test_benchmark_family_lists_equal_metaworld():
     assert set(task_sets.MT50) == set(task_sets.ML45_TRAIN + task_sets.ML45_TEST)
 
 
-def _replay(name: str, ref: dict, read):
+def _replay(env, ref: dict, read):
     """Replays a recorded Meta-World episode's actions (`ref["action"]`, from `ref["rand_vec"]`, goal observable)
-    in ours, one env; returns `read(state)` after every step, stacked over steps (NumPy)."""
-    env = envs.make(name)
-    task = jax.tree.map(lambda a: a[0], envs.make_tasks(name, ref["rand_vec"][None], goal_observable=True))
+    in `env` (ours, one env); returns `read(state)` after every step, stacked over steps (NumPy)."""
+    task = jax.tree.map(lambda a: a[0], envs.make_tasks(env.name, ref["rand_vec"][None], goal_observable=True))
     state = jax.jit(env.reset)(jax.random.PRNGKey(0), task)
 
     def body(state, action):
@@ -334,9 +333,9 @@ def test_drawer_close_push_on_matches_recorded_metaworld():
     """
     with np.load(DATA / "drawer-close-v3_push_on.npz") as data:
         ref = dict(data)
-    name = "drawer-close-v3"
-    qadr = envs.make(name).qpos_address("goal_slidey")
-    hand, q, reward = _replay(name, ref, lambda state: (state.obs[0:3], state.data.qpos[qadr], state.reward))
+    env = envs.make("drawer-close-v3")
+    qadr = env.qpos_address("goal_slidey")
+    hand, q, reward = _replay(env, ref, lambda state: (state.obs[0:3], state.data.qpos[qadr], state.reward))
     np.testing.assert_allclose(reward[150:], ref["reward"][150:], atol=1e-5, rtol=0)
     np.testing.assert_allclose(reward.sum(), ref["reward"].sum(), rtol=0.01)
     np.testing.assert_allclose(hand, ref["hand"], atol=0.05, rtol=0)
@@ -471,5 +470,5 @@ def test_handle_housing_stops_the_hand_as_in_recorded_metaworld():
     """
     with np.load(DATA / "handle-pull-v3_housing_push.npz") as data:
         ref = dict(data)
-    hand = _replay("handle-pull-v3", ref, lambda state: state.obs[0:3])
+    hand = _replay(envs.make("handle-pull-v3"), ref, lambda state: state.obs[0:3])
     np.testing.assert_allclose(hand, ref["hand"], atol=0.03, rtol=0)
