@@ -6,7 +6,8 @@ row for Table II. For each family, `brax.training.agents.ppo.train` trains
 episode, the goal in the observation) with MuJoCo Playground's manipulation PPO settings (its
 PandaPickCube config, `mujoco_playground/config/manipulation_params.py`): 2 048 envs, batch 512 x 32
 minibatches x unroll 10 (163 840 env steps per training step), 8 updates per batch, discount 0.97,
-learning rate 1e-3, entropy cost 0.02, policy 4 x 32, value 5 x 256, observation normalisation.
+learning rate 1e-3, entropy cost 0.02, policy 4 x 32, value 5 x 256, observation normalisation
+(`--discounting`, `--learning-rate` and `--entropy-cost` override three of them).
 Episodes are Meta-World's 500 steps and the reward is scaled by `--reward-scaling` (0.1: Meta-World's
 per-step reward is in [0, 10], Playground's manipulation rewards are O(1)).
 
@@ -27,6 +28,7 @@ from __future__ import annotations
 import argparse
 import functools
 import json
+import math
 import sys
 import time
 from pathlib import Path
@@ -48,6 +50,9 @@ PLAYGROUND_PPO = {
     "discounting": 0.97, "learning_rate": 1e-3, "entropy_cost": 2e-2, "normalize_observations": True, "action_repeat": 1,
 }
 SIZES = ("num_envs", "batch_size", "num_minibatches", "unroll_length")  # options (defaults: PLAYGROUND_PPO)
+# Float options (defaults: PLAYGROUND_PPO): the test each value must pass, and its wording in the error.
+RATES = {"discounting": (lambda v: 0 < v <= 1, "in (0, 1]"), "learning_rate": (lambda v: 0 < v < math.inf, "> 0 and finite"),
+         "entropy_cost": (lambda v: 0 <= v < math.inf, ">= 0 and finite")}
 PLAYGROUND_NETWORKS = {"policy_hidden_layer_sizes": (32, 32, 32, 32), "value_hidden_layer_sizes": (256,) * 5}
 
 
@@ -61,6 +66,9 @@ def _check(args: argparse.Namespace) -> None:
             raise SystemExit(f"--{option.replace('_', '-')} must be >= {low}; got {getattr(args, option)}")
     if args.reward_scaling <= 0:
         raise SystemExit(f"--reward-scaling must be > 0; got {args.reward_scaling}")
+    for key, (allowed, wording) in RATES.items():
+        if not allowed(getattr(args, key)):
+            raise SystemExit(f"--{key.replace('_', '-')} must be {wording}; got {getattr(args, key)}")
     if (args.batch_size * args.num_minibatches) % args.num_envs:  # brax's ppo.train asserts it, after building
         raise SystemExit(f"--num-envs must divide --batch-size x --num-minibatches ({args.batch_size} x "
                          f"{args.num_minibatches}); got {args.num_envs}")
@@ -117,7 +125,7 @@ def train_family(name: str, args: argparse.Namespace, record: dict, save) -> Non
         save()
 
     network_factory = functools.partial(ppo_networks.make_ppo_networks, **PLAYGROUND_NETWORKS)
-    settings = {**PLAYGROUND_PPO, **{key: getattr(args, key) for key in SIZES}}
+    settings = {**PLAYGROUND_PPO, **{key: getattr(args, key) for key in (*SIZES, *RATES)}}
     ppo.train(
         environment=BraxAdapter(name, goal_observable=True, impl=args.impl), num_timesteps=args.num_timesteps,
         episode_length=EPISODE_LENGTH, num_evals=args.evals, reward_scaling=args.reward_scaling, seed=args.seed,
@@ -136,6 +144,8 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--eval-seed", type=int, default=1000)
     for key in SIZES:
         p.add_argument(f"--{key.replace('_', '-')}", type=int, default=PLAYGROUND_PPO[key])
+    for key in RATES:
+        p.add_argument(f"--{key.replace('_', '-')}", type=float, default=PLAYGROUND_PPO[key])
     p.add_argument("--reward-scaling", type=float, default=0.1)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--impl", default="auto", help="physics: jax, warp or auto (warp on a GPU with warp-lang)")
@@ -145,7 +155,7 @@ def main(argv: list[str] | None = None) -> None:
     envs.runtime.install_brax_compat()
     results = {
         "machine": common.machine_info(), "impl": envs.impls.resolve(args.impl), "command": " ".join(sys.argv),
-        "episode_length": EPISODE_LENGTH, "ppo": {**PLAYGROUND_PPO, **{key: getattr(args, key) for key in SIZES},
+        "episode_length": EPISODE_LENGTH, "ppo": {**PLAYGROUND_PPO, **{key: getattr(args, key) for key in (*SIZES, *RATES)},
                                                   "reward_scaling": args.reward_scaling, **PLAYGROUND_NETWORKS},
         "eval_variants": args.eval_variants, "eval_seed": args.eval_seed, "seed": args.seed, "families": [],
     }

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from brax.envs.wrappers import training as brax_training
 
+import envs
 from envs.runtime import install_brax_compat
 from mjx_maml.brax_adapter import BraxAdapter
 from tests.scripts import load_script
@@ -30,6 +31,21 @@ def test_reset_and_step_shapes_under_brax_training_wrappers():
     assert batch.obs.shape == (3, 39) and batch.done.shape == (3,) and batch.info["steps"].shape == (3,)
     stepped = jax.eval_shape(wrapped.step, batch, jax.ShapeDtypeStruct((3, 4), jnp.float32))
     assert stepped.obs.shape == (3, 39) and stepped.reward.shape == (3,)
+
+
+def test_the_time_limit_is_a_truncation_under_brax_training_wrappers():
+    """Meta-World's 500-step limit reaches Brax's PPO as a truncation (bootstrapped), not a termination:
+    the 500th step of `brax.envs.training.wrap` is done with info["truncation"] 1 (it was 0 while the
+    adapter passed our env's own done)."""
+    length = envs.EPISODE_LENGTH
+    wrapped = brax_training.wrap(BraxAdapter("reach-v3"), episode_length=length, action_repeat=1)
+    state = jax.jit(wrapped.reset)(jax.random.split(jax.random.PRNGKey(0), 1))
+    assert float(state.done[0]) == 0.0
+    inner = state.pipeline_state  # both step counters just before the last step
+    state = state.replace(info={**state.info, "steps": state.info["steps"] + length - 1},
+                          pipeline_state=inner.replace(info={**inner.info, "steps": inner.info["steps"] + length - 1}))
+    last = jax.jit(wrapped.step)(state, jnp.zeros((1, 4)))
+    assert float(last.done[0]) == 1.0 and float(last.info["truncation"][0]) == 1.0
 
 
 @pytest.mark.slow
@@ -59,6 +75,8 @@ def test_adapter_refuses_an_unknown_impl_before_building():
     (["--evals", "1"], "--evals must be >= 2; got 1"),
     (["--num-envs", "3"], "--num-envs must divide --batch-size x --num-minibatches (512 x 32); got 3"),
     (["--reward-scaling", "0"], "--reward-scaling must be > 0; got 0.0"),
+    (["--discounting", "1.5"], "--discounting must be in (0, 1]; got 1.5"),
+    (["--entropy-cost", "-0.1"], "--entropy-cost must be >= 0 and finite; got -0.1"),
     (["--impl", "gpu"], "got 'gpu'"),
 ])
 def test_brax_ppo_benchmark_refuses_bad_options_before_training(argv, message, tmp_path):
