@@ -74,6 +74,25 @@ def _check(args: argparse.Namespace) -> None:
                          f"{args.num_minibatches}); got {args.num_envs}")
 
 
+# Below this many env steps per env per training step, a batch holds one short slice of one phase of
+# the episode: Meta-World never terminates, so the envs reset together and stay in lockstep. Measured
+# on push-v3 (benchmarks/RESULTS.md §10, eighteenth session): 80 (512 envs at 8 minibatches, 2 048 at the
+# default 32) learn within 1.2 M env steps; 20 (8 192 envs at 32) does not learn in 50 M.
+MIN_STEPS_PER_ENV = 80
+
+
+def lockstep_warning(args: argparse.Namespace) -> str | None:
+    """A warning when each env advances fewer than `MIN_STEPS_PER_ENV` steps per training step; None otherwise."""
+    per_env = args.batch_size * args.num_minibatches * args.unroll_length // args.num_envs
+    if per_env >= MIN_STEPS_PER_ENV:
+        return None
+    return (f"--num-envs {args.num_envs}: each env advances {per_env} steps per training step (batch {args.batch_size} x "
+            f"{args.num_minibatches} minibatches x unroll {args.unroll_length}), 1/{EPISODE_LENGTH // max(per_env, 1)} of a "
+            f"{EPISODE_LENGTH}-step episode, and the envs stay in lockstep (Meta-World never terminates): every batch is one "
+            f"slice of the same phase of the episode. Measured, PPO then does not learn push-v3 (benchmarks/RESULTS.md §10); "
+            f"use at most {args.batch_size * args.num_minibatches * args.unroll_length // MIN_STEPS_PER_ENV} envs")
+
+
 def success_evaluator(name: str, impl: str, n_variants: int, seed: int):
     """`evaluate(make_policy, params) -> (success rate, mean return)` of the deterministic policy.
 
@@ -152,12 +171,15 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--out", type=Path, help="JSON results file")
     args = p.parse_args(argv)
     _check(args)
+    warning = lockstep_warning(args)
+    if warning:
+        print(f"brax_ppo.py: warning: {warning}", file=sys.stderr, flush=True)
     envs.runtime.install_brax_compat()
     results = {
         "machine": common.machine_info(), "impl": envs.impls.resolve(args.impl), "command": " ".join(sys.argv),
         "episode_length": EPISODE_LENGTH, "ppo": {**PLAYGROUND_PPO, **{key: getattr(args, key) for key in (*SIZES, *RATES)},
                                                   "reward_scaling": args.reward_scaling, **PLAYGROUND_NETWORKS},
-        "eval_variants": args.eval_variants, "eval_seed": args.eval_seed, "seed": args.seed, "families": [],
+        "eval_variants": args.eval_variants, "eval_seed": args.eval_seed, "seed": args.seed, "warning": warning, "families": [],
     }
 
     def save() -> None:

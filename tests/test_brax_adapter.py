@@ -87,6 +87,15 @@ def test_brax_ppo_benchmark_refuses_bad_options_before_training(argv, message, t
     assert not (tmp_path / "ppo.json").exists()
 
 
+def test_brax_ppo_benchmark_warns_when_the_envs_stay_in_lockstep():
+    """8 192 envs at the default batch advance 20 steps each per training step (measured not to learn
+    push-v3, RESULTS §10): warned, with the most envs that give 80; Playground's 2 048 are not."""
+    script = load_script("benchmarks/brax_ppo.py")
+    args = lambda n: script.argparse.Namespace(batch_size=512, num_minibatches=32, unroll_length=10, num_envs=n)
+    assert script.lockstep_warning(args(2048)) is None
+    assert "20 steps per training step" in script.lockstep_warning(args(8192)) and "at most 2048 envs" in script.lockstep_warning(args(8192))
+
+
 @pytest.mark.slow
 def test_brax_ppo_benchmark_records_every_eval_point(tmp_path):
     """A tiny run end to end: each eval point (before training and after it) is in the JSON with its
