@@ -83,14 +83,20 @@ MIN_STEPS_PER_ENV = 80
 
 def lockstep_warning(args: argparse.Namespace) -> str | None:
     """A warning when each env advances fewer than `MIN_STEPS_PER_ENV` steps per training step; None otherwise."""
-    per_env = args.batch_size * args.num_minibatches * args.unroll_length // args.num_envs
+    steps = args.batch_size * args.num_minibatches * args.unroll_length  # env steps per training step
+    per_env = steps // args.num_envs
     if per_env >= MIN_STEPS_PER_ENV:
         return None
     return (f"--num-envs {args.num_envs}: each env advances {per_env} steps per training step (batch {args.batch_size} x "
             f"{args.num_minibatches} minibatches x unroll {args.unroll_length}), 1/{EPISODE_LENGTH // max(per_env, 1)} of a "
             f"{EPISODE_LENGTH}-step episode, and the envs stay in lockstep (Meta-World never terminates): every batch is one "
             f"slice of the same phase of the episode. Measured, PPO then does not learn push-v3 (benchmarks/RESULTS.md §10); "
-            f"use at most {args.batch_size * args.num_minibatches * args.unroll_length // MIN_STEPS_PER_ENV} envs")
+            f"use at most {steps // MIN_STEPS_PER_ENV} envs")
+
+
+def ppo_settings(args: argparse.Namespace) -> dict:
+    """`ppo.train`'s keyword arguments of PLAYGROUND_PPO, with the options' sizes and rates."""
+    return {**PLAYGROUND_PPO, **{key: getattr(args, key) for key in (*SIZES, *RATES)}}
 
 
 def success_evaluator(name: str, impl: str, n_variants: int, seed: int):
@@ -144,11 +150,10 @@ def train_family(name: str, args: argparse.Namespace, record: dict, save) -> Non
         save()
 
     network_factory = functools.partial(ppo_networks.make_ppo_networks, **PLAYGROUND_NETWORKS)
-    settings = {**PLAYGROUND_PPO, **{key: getattr(args, key) for key in (*SIZES, *RATES)}}
     ppo.train(
         environment=BraxAdapter(name, goal_observable=True, impl=args.impl), num_timesteps=args.num_timesteps,
         episode_length=EPISODE_LENGTH, num_evals=args.evals, reward_scaling=args.reward_scaling, seed=args.seed,
-        network_factory=network_factory, run_evals=False, policy_params_fn=at_eval_point, **settings,
+        network_factory=network_factory, run_evals=False, policy_params_fn=at_eval_point, **ppo_settings(args),
     )
     record["train_s"] = round(time.perf_counter() - start, 1)
     save()
@@ -177,7 +182,7 @@ def main(argv: list[str] | None = None) -> None:
     envs.runtime.install_brax_compat()
     results = {
         "machine": common.machine_info(), "impl": envs.impls.resolve(args.impl), "command": " ".join(sys.argv),
-        "episode_length": EPISODE_LENGTH, "ppo": {**PLAYGROUND_PPO, **{key: getattr(args, key) for key in (*SIZES, *RATES)},
+        "episode_length": EPISODE_LENGTH, "ppo": {**ppo_settings(args),
                                                   "reward_scaling": args.reward_scaling, **PLAYGROUND_NETWORKS},
         "eval_variants": args.eval_variants, "eval_seed": args.eval_seed, "seed": args.seed, "warning": warning, "families": [],
     }
