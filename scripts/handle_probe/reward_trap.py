@@ -23,22 +23,10 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-import score_in_metaworld  # noqa: E402  (scripts/, for the export's NumPy policy)
+import score_in_metaworld  # (scripts/: the export's NumPy policy and the episode player)
 
 FAMILY = "handle-pull-v3"
 HORIZONS = (150, 500)
-
-
-def play(env, act, horizon: int) -> tuple[np.ndarray, int]:
-    """Rewards (horizon,) of one episode from `env.reset()`, and its 1-based first success step (0: none)."""
-    obs, _ = env.reset()
-    rewards, first = [], 0
-    for t in range(horizon):
-        obs, reward, _, _, info = env.step(np.clip(act(obs), -1.0, 1.0).astype(np.float32))
-        rewards.append(reward)
-        if info["success"] and not first:
-            first = t + 1
-    return np.asarray(rewards, np.float64), first
 
 
 def main(argv=None) -> int:
@@ -70,7 +58,8 @@ def main(argv=None) -> int:
             shown = bool(arrays["goal_observable"][i]) if observable is None else observable
             data = {"env_cls": cls, "rand_vec": np.asarray(arrays["goal_rand_vec"][i][:3], np.float64), "partially_observable": not shown}
             env.set_task(metaworld.Task(env_name=FAMILY, data=pickle.dumps(data)))
-            rewards, first = play(env, act, max(HORIZONS))
+            _, _, rewards, _, _, first = score_in_metaworld.play(env, lambda: env.reset()[0], act, max(HORIZONS))
+            rewards = rewards.astype(np.float64)
             rows.append([*(rewards[:h].sum() for h in HORIZONS),
                          *(np.sum(rewards[:h] * g ** np.arange(h)) for g in args.gammas for h in HORIZONS), first])
         rows = np.asarray(rows)
