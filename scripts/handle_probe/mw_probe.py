@@ -6,11 +6,17 @@ the float32 actions passed to env.step, per-step obs/reward/success/handle q/han
 mw_contacts.json.
 """
 import os
+
 PROBE_DIR = os.environ.get("HANDLE_PROBE_DIR", "runs/handle_probe")  # where the probe reads and writes
-import json, sys, warnings, zlib
+import json
+import warnings
+import zlib
+
 import numpy as np
+
 warnings.filterwarnings("ignore")
-import metaworld, mujoco
+import metaworld
+import mujoco
 from metaworld.policies import SawyerHandlePullV3Policy
 
 NT = 3

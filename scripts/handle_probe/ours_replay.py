@@ -1,14 +1,20 @@
 """Our env's side: replays the Meta-World action sequences of mw_traj.npz open loop (same task vector, goal
 observable) and compares.  Usage: python ours_replay.py REPO_ROOT TAG  (REPO_ROOT: this repository, ".", or a scratch copy of it)."""
 import os
+
 PROBE_DIR = os.environ.get("HANDLE_PROBE_DIR", "runs/handle_probe")  # where the probe reads and writes
-import json, sys, time
+import json
+import sys
+import time
+
 import numpy as np
+
 repo, tag = sys.argv[1], sys.argv[2]
 sys.path.insert(0, repo)
 import envs; print("envs from", envs.__file__)
 envs.runtime.configure(compile_cache=None)
-import jax, jax.numpy as jnp
+import jax
+import jax.numpy as jnp
 
 mw = dict(np.load(os.path.join(PROBE_DIR, "mw_traj.npz"), allow_pickle=True))
 sel = np.arange(len(mw["kind"]))

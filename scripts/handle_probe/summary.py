@@ -1,8 +1,12 @@
 """Per-kind summary of ours_<tag>.json vs Meta-World: python summary.py base fixA fixB fixAB"""
 import os
+
 PROBE_DIR = os.environ.get("HANDLE_PROBE_DIR", "runs/handle_probe")  # where the probe reads and writes
-import json, sys
+import json
+import sys
+
 import numpy as np
+
 for tag in sys.argv[1:]:
     js = json.load(open(f"{PROBE_DIR}/ours_{tag}.json")); rows = js["rows"]
     print(f"--- {tag}")
