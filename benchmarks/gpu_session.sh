@@ -116,3 +116,9 @@ for cmd in "$@"; do
   fi
 done
 wait
+# The device tool hands back at most 8 files of $OUT (RESULTS.md §4): past that, everything under $OUT also
+# goes into one archive, $OUT/out.tgz, which comes back in place of what is left out (unpack it with tar -xzf).
+if [ "$(find "$OUT" -type f | wc -l)" -gt 8 ]; then
+  tar -czf /tmp/gpu_session_out.tgz -C "$OUT" . && mv /tmp/gpu_session_out.tgz "$OUT/out.tgz" \
+    && echo "packed $(find "$OUT" -type f ! -name out.tgz | wc -l) files of $OUT into $OUT/out.tgz (more than the 8 the device hands back)"
+fi
