@@ -25,6 +25,12 @@
 #   run(command="bash benchmarks/gpu_session.sh --stage-warp", carry=[".whl/warp/part-00", ".whl/warp/SHA256SUMS", ".whl/warp/PARTS"])
 #   ... the same for part-01 and part-02 ...
 #   run(command="OUT=$OUT bash benchmarks/gpu_session.sh '<cmd>' ...", carry=[".whl/warp/part-03", ".whl/warp/SHA256SUMS", ".whl/warp/PARTS"])
+# Compile caches across machines (RESULTS.md §4): a fresh machine spends minutes compiling (the PAPER run's
+# XLA compile 78 s and a first iteration of 109 s in which Warp builds its CUDA kernels). CACHES_OUT=1 packs
+# the trainer's persistent XLA cache ($HOME/.cache/mjx_maml/jax) and Warp's kernel cache ($HOME/.cache/warp)
+# into $OUT/gpu-caches.tgz at the end of the call (not past 16 MiB, what the device hands back per file);
+# copy it to .whl/gpu-caches.tgz here and carry that with the next session's first call (beside .whl/gpu312),
+# which unpacks it before anything runs. Not for measuring compile times: a restored cache makes them warm.
 # Every call stages the parts it carries under /tmp/warp_parts (--stage-warp: and does nothing else),
 # so the calls that stage parts can run commands too (the parts in any order); the call that brings
 # the last part PARTS names reassembles and installs the wheel (a wrong sha256 is an error naming the
@@ -59,8 +65,30 @@ install_warp() {  # reassembles and installs the staged wheel once every part th
   python3 -m pip install -q --no-index --no-deps --no-compile --no-cache-dir --target /tmp/site "/tmp/warp_wheel/$name" || return 1
   echo "installed $name (sha256 $sum)"
 }
+CACHE_DIRS=(.cache/mjx_maml/jax .cache/warp)  # under $HOME: the trainer's XLA cache, Warp's kernel cache
+CACHES_CARRIED=.whl/gpu-caches.tgz
+CACHES_MAX_BYTES=16777216  # the most the device hands back in one file
+restore_caches() {  # unpacks a carried $CACHES_CARRIED into $HOME
+  [ -f "$CACHES_CARRIED" ] || return 0
+  mkdir -p "$HOME" && tar -xzf "$CACHES_CARRIED" -C "$HOME" || return 1
+  echo "restored compile caches from $CACHES_CARRIED ($(du -sh "${CACHE_DIRS[@]/#/$HOME/}" 2>/dev/null | tr '\t\n' ' '))"
+}
+save_caches() {  # packs the caches of $CACHE_DIRS that exist into $OUT/gpu-caches.tgz (CACHES_OUT=1)
+  local present=() dir bytes
+  for dir in "${CACHE_DIRS[@]}"; do [ -d "$HOME/$dir" ] && present+=("$dir"); done
+  if [ ${#present[@]} = 0 ]; then echo "CACHES_OUT=1: no compile cache under $HOME to pack"; return 0; fi
+  tar -czf /tmp/gpu-caches.tgz -C "$HOME" "${present[@]}" || return 1
+  bytes=$(stat -c %s /tmp/gpu-caches.tgz)
+  if [ "$bytes" -gt "$CACHES_MAX_BYTES" ]; then
+    echo "CACHES_OUT=1: not handed back: the caches pack to $bytes bytes, more than the $CACHES_MAX_BYTES the device returns per file ($(du -sh "${present[@]/#/$HOME/}" | tr '\t\n' ' '))"
+    rm -f /tmp/gpu-caches.tgz
+    return 0
+  fi
+  mv /tmp/gpu-caches.tgz "$OUT/gpu-caches.tgz" && echo "packed ${present[*]} into $OUT/gpu-caches.tgz ($bytes bytes)"
+}
 stage_warp || exit 1
 if [ "${1:-}" = --stage-warp ]; then exit 0; fi
+restore_caches || exit 1
 if [ "${JOBS:-1}" -gt 1 ] && [ "${WARM:-0}" = 1 ]; then
   echo "WARM=1 times the commands one after another; it cannot be combined with JOBS=$JOBS" >&2
   exit 2
@@ -116,9 +144,11 @@ for cmd in "$@"; do
   fi
 done
 wait
-# The device tool hands back at most 8 files of $OUT (RESULTS.md §4): past that, everything under $OUT also
-# goes into one archive, $OUT/out.tgz, which comes back in place of what is left out (unpack it with tar -xzf).
+if [ "${CACHES_OUT:-0}" = 1 ]; then save_caches; fi
+# The device tool hands back at most 8 files of $OUT (RESULTS.md §4): past that, everything under $OUT but
+# the caches also goes into one archive, $OUT/out.tgz, which comes back in place of what is left out (unpack
+# it with tar -xzf).
 if [ "$(find "$OUT" -type f | wc -l)" -gt 8 ]; then
-  tar -czf /tmp/gpu_session_out.tgz -C "$OUT" . && mv /tmp/gpu_session_out.tgz "$OUT/out.tgz" \
-    && echo "packed $(find "$OUT" -type f ! -name out.tgz | wc -l) files of $OUT into $OUT/out.tgz (more than the 8 the device hands back)"
+  tar -czf /tmp/gpu_session_out.tgz --exclude=./gpu-caches.tgz -C "$OUT" . && mv /tmp/gpu_session_out.tgz "$OUT/out.tgz" \
+    && echo "packed $(find "$OUT" -type f ! -name out.tgz ! -name gpu-caches.tgz | wc -l) files of $OUT into $OUT/out.tgz (more than the 8 the device hands back)"
 fi
