@@ -18,9 +18,22 @@ variants at every point (drawn with `--eval-seed`, independent of training); suc
 the episode succeeded at some step. Written to `--out` (JSON): per family, every point's env steps,
 success rate, mean return and wall-clock since the start; the config; the machine.
 
+Across capped calls (e.g. the 10-minute GPU-machine calls): with `--checkpoint-dir DIR` the policy,
+value and normaliser parameters are saved at every eval point before the point is recorded (Brax's
+PPO checkpoint, `brax.training.agents.ppo.checkpoint`, in DIR/<family>/<env steps>; the newest only,
+~1.1 MB a family at Playground's network sizes), and a later call with the same options and
+`--resume` continues each family from its last recorded point until `--num-timesteps`, with the same
+spacing of eval points; it first scores the restored policy again (the JSON's `restored`). Brax's
+`ppo.train` restores parameters only: the resumed call starts a fresh Adam state, fresh episodes and
+a new seed (`--seed` + the env steps done), so a resumed run is not bit-for-bit an uninterrupted one.
+Without `--resume`, an `--out` that already holds eval points is refused (nothing recorded is
+overwritten).
+
   python benchmarks/brax_ppo.py --tasks reach-v3 --num-timesteps 2000000 --evals 3 --out /tmp/ppo.json
-  # issue 18's rows, one family per process (one GPU: run them side by side, gpu_session.sh JOBS=4):
-  python benchmarks/brax_ppo.py --tasks push-v3 --num-timesteps 50000000 --evals 6 --impl warp --out OUT/ppo_push.json
+  # issue 18's rows, one family per process (one GPU: run them side by side, gpu_session.sh JOBS=4),
+  # the same command with --resume in the next call if the first one's time ran out:
+  python benchmarks/brax_ppo.py --tasks push-v3 --num-timesteps 50000000 --evals 11 --impl warp \
+      --out OUT/ppo_push.json --checkpoint-dir OUT/ckpt [--resume]
 """
 
 from __future__ import annotations
@@ -29,6 +42,7 @@ import argparse
 import functools
 import json
 import math
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -36,6 +50,7 @@ from pathlib import Path
 import common
 import jax
 import jax.numpy as jnp
+from brax.training.agents.ppo import checkpoint as ppo_checkpoint
 from brax.training.agents.ppo import networks as ppo_networks
 from brax.training.agents.ppo import train as ppo
 
@@ -72,6 +87,52 @@ def _check(args: argparse.Namespace) -> None:
     if (args.batch_size * args.num_minibatches) % args.num_envs:  # brax's ppo.train asserts it, after building
         raise SystemExit(f"--num-envs must divide --batch-size x --num-minibatches ({args.batch_size} x "
                          f"{args.num_minibatches}); got {args.num_envs}")
+    if args.resume and not (args.out and args.checkpoint_dir):
+        raise SystemExit("--resume continues the run of --out from --checkpoint-dir: give both "
+                         f"(got --out {args.out}, --checkpoint-dir {args.checkpoint_dir})")
+
+
+def run_settings(args: argparse.Namespace) -> dict:
+    """What a resumed run must share with the run it continues (recorded in the JSON)."""
+    return {"impl": envs.impls.resolve(args.impl), "episode_length": EPISODE_LENGTH,
+            "ppo": {**ppo_settings(args), "reward_scaling": args.reward_scaling, **PLAYGROUND_NETWORKS},
+            "num_timesteps": args.num_timesteps, "evals": args.evals, "eval_variants": args.eval_variants,
+            "eval_seed": args.eval_seed, "seed": args.seed}
+
+
+def previous_run(args: argparse.Namespace) -> dict | None:
+    """The results of `--out` to continue (`--resume`), or None for a new run; errors name what is wrong
+    (an `--out` with points but no `--resume`, settings that differ, a missing checkpoint), before anything
+    is built."""
+    if not (args.out and args.out.exists()):
+        if args.resume:
+            raise SystemExit(f"--resume: --out {args.out} does not exist; start the run without --resume")
+        return None
+    previous = json.loads(args.out.read_text())
+    recorded = {fam["family"]: fam.get("points", []) for fam in previous.get("families", [])}
+    if not args.resume:
+        if any(recorded.values()):
+            raise SystemExit(f"--out {args.out} already holds eval points ({', '.join(recorded)}): pass --resume "
+                             "(with --checkpoint-dir) to continue that run, or choose another --out")
+        return None
+    wanted = json.loads(json.dumps(run_settings(args)))  # tuples as JSON lists, like the recorded ones
+    differ = [key for key in wanted if previous.get(key) != wanted[key]]
+    if differ:
+        what = "; ".join(f"{key}: {previous.get(key)!r} there, {wanted[key]!r} here" for key in differ)
+        raise SystemExit(f"--resume: {args.out} was made with other settings ({what}); resume with the options "
+                         f"of its command: {previous.get('command')}")
+    for name, points in recorded.items():
+        if name in args.tasks and points and points[-1]["env_steps"] < args.num_timesteps:
+            ckpt = checkpoint_path(args, name, points[-1]["env_steps"])
+            if not ckpt.exists():
+                raise SystemExit(f"--resume: {name} stopped at {points[-1]['env_steps']} env steps but its "
+                                 f"checkpoint {ckpt} does not exist (was --checkpoint-dir {args.checkpoint_dir} carried along?)")
+    return previous
+
+
+def checkpoint_path(args: argparse.Namespace, name: str, env_steps: int) -> Path:
+    """Where `brax.training.agents.ppo.checkpoint.save` puts `name`'s parameters at `env_steps`."""
+    return args.checkpoint_dir / name / f"{env_steps:012d}"
 
 
 # Below this many env steps per env per training step, a batch holds one short slice of one phase of
@@ -87,11 +148,12 @@ def lockstep_warning(args: argparse.Namespace) -> str | None:
     per_env = steps // args.num_envs
     if per_env >= MIN_STEPS_PER_ENV:
         return None
+    fix = (f"use at most {steps // MIN_STEPS_PER_ENV} envs" if steps >= MIN_STEPS_PER_ENV else
+           f"no number of envs gives {MIN_STEPS_PER_ENV} at this batch: raise --batch-size x --num-minibatches x --unroll-length")
     return (f"--num-envs {args.num_envs}: each env advances {per_env} steps per training step (batch {args.batch_size} x "
             f"{args.num_minibatches} minibatches x unroll {args.unroll_length}), 1/{EPISODE_LENGTH // max(per_env, 1)} of a "
             f"{EPISODE_LENGTH}-step episode, and the envs stay in lockstep (Meta-World never terminates): every batch is one "
-            f"slice of the same phase of the episode. Measured, PPO then does not learn push-v3 (benchmarks/RESULTS.md §10); "
-            f"use at most {steps // MIN_STEPS_PER_ENV} envs")
+            f"slice of the same phase of the episode. Measured, PPO then does not learn push-v3 (benchmarks/RESULTS.md §10); {fix}")
 
 
 def ppo_settings(args: argparse.Namespace) -> dict:
@@ -135,31 +197,54 @@ def success_evaluator(name: str, impl: str, n_variants: int, seed: int):
 
 
 def train_family(name: str, args: argparse.Namespace, record: dict, save) -> None:
-    """Brax PPO on one family; its eval points (env steps, success, return, wall-clock) go into
-    `record["points"]`, and `save()` runs after each (a run cut off by its time limit keeps them)."""
-    evaluate = success_evaluator(name, args.impl, args.eval_variants, args.eval_seed)
+    """Brax PPO on one family; its eval points (env steps, success, return, wall-clock of the training
+    calls so far) go into `record["points"]`, and `save()` runs after each (a run cut off by its time
+    limit keeps them; with `--checkpoint-dir` each point's parameters are saved first). A `record`
+    with points (`--resume`) continues from its last one."""
     points = record.setdefault("points", [])
+    done = points[-1]["env_steps"] if points else 0
+    if done >= args.num_timesteps:
+        print(f"{name}: done already ({done:,d} env steps)", flush=True)
+        return
+    evaluate = success_evaluator(name, args.impl, args.eval_variants, args.eval_seed)
+    restore = checkpoint_path(args, name, done) if points else None
+    wall_before = points[-1]["wall_s"] if points else 0.0
     start = time.perf_counter()
+    network_factory = functools.partial(ppo_networks.make_ppo_networks, **PLAYGROUND_NETWORKS)
+    environment = BraxAdapter(name, goal_observable=True, impl=args.impl)
 
     def at_eval_point(current_step, make_policy, params):
+        env_steps = done + int(current_step)
         rate, ret = evaluate(make_policy, params)
-        points.append({"env_steps": int(current_step), "success": rate, "return": ret,
-                       "wall_s": round(time.perf_counter() - start, 1)})
-        print(f"{name}: {current_step:>11,d} env steps  success {rate:6.1%}  return {ret:8.1f}  "
-              f"({points[-1]['wall_s']:.0f} s)", flush=True)
+        wall = round(wall_before + time.perf_counter() - start, 1)
+        if restore and current_step == 0:  # the restored policy, scored again: it should match its point
+            record.setdefault("restored", []).append({"env_steps": done, "success": rate, "return": ret})
+            print(f"{name}: resumed at {done:,d} env steps from {restore}: success {rate:6.1%}  return {ret:8.1f} "
+                  f"(recorded: {points[-1]['success']:.1%}, {points[-1]['return']:.1f})", flush=True)
+            return
+        if args.checkpoint_dir:
+            config = ppo_checkpoint.network_config(environment.observation_size, environment.action_size,
+                                                   PLAYGROUND_PPO["normalize_observations"], network_factory)
+            ppo_checkpoint.save(args.checkpoint_dir / name, env_steps, params, config)
+            for older in (args.checkpoint_dir / name).iterdir():  # a resume needs the newest only
+                if older.name != checkpoint_path(args, name, env_steps).name:
+                    shutil.rmtree(older)
+        points.append({"env_steps": env_steps, "success": rate, "return": ret, "wall_s": wall})
+        print(f"{name}: {env_steps:>11,d} env steps  success {rate:6.1%}  return {ret:8.1f}  ({wall:.0f} s)", flush=True)
         save()
 
-    network_factory = functools.partial(ppo_networks.make_ppo_networks, **PLAYGROUND_NETWORKS)
     ppo.train(
-        environment=BraxAdapter(name, goal_observable=True, impl=args.impl), num_timesteps=args.num_timesteps,
-        episode_length=EPISODE_LENGTH, num_evals=args.evals, reward_scaling=args.reward_scaling, seed=args.seed,
-        network_factory=network_factory, run_evals=False, policy_params_fn=at_eval_point, **ppo_settings(args),
+        environment=environment, num_timesteps=args.num_timesteps - done, episode_length=EPISODE_LENGTH,
+        num_evals=args.evals - len(points) + 1 if points else args.evals, reward_scaling=args.reward_scaling,
+        seed=args.seed + done, network_factory=network_factory, run_evals=False, policy_params_fn=at_eval_point,
+        restore_checkpoint_path=restore, **ppo_settings(args),
     )
-    record["train_s"] = round(time.perf_counter() - start, 1)
+    record["train_s"] = round(wall_before + time.perf_counter() - start, 1)
     save()
 
 
-def main(argv: list[str] | None = None) -> None:
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    """The command line, unchecked (`_check` and `previous_run` check it)."""
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--tasks", nargs="+", default=["push-v3", "sweep-into-v3", "handle-pull-v3", "drawer-close-v3"])
     p.add_argument("--num-timesteps", type=int, default=50_000_000, help="env steps per family")
@@ -174,18 +259,24 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--impl", default="auto", help="physics: jax, warp or auto (warp on a GPU with warp-lang)")
     p.add_argument("--out", type=Path, help="JSON results file")
-    args = p.parse_args(argv)
+    p.add_argument("--checkpoint-dir", type=Path, help="save the parameters at every eval point here (DIR/<family>/<env steps>, the newest kept)")
+    p.add_argument("--resume", action="store_true", help="continue the run of --out from --checkpoint-dir (module docstring)")
+    return p.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = parse_args(argv)
     _check(args)
+    previous = previous_run(args)
     warning = lockstep_warning(args)
     if warning:
         print(f"brax_ppo.py: warning: {warning}", file=sys.stderr, flush=True)
     envs.runtime.install_brax_compat()
-    results = {
-        "machine": common.machine_info(), "impl": envs.impls.resolve(args.impl), "command": " ".join(sys.argv),
-        "episode_length": EPISODE_LENGTH, "ppo": {**ppo_settings(args),
-                                                  "reward_scaling": args.reward_scaling, **PLAYGROUND_NETWORKS},
-        "eval_variants": args.eval_variants, "eval_seed": args.eval_seed, "seed": args.seed, "warning": warning, "families": [],
-    }
+    results = {"machine": common.machine_info(), "command": " ".join(sys.argv), **run_settings(args),
+               "warning": warning, "families": []}
+    if previous:  # the first call's command and machine stay; each call's are listed
+        calls = previous.get("calls", [{"machine": previous["machine"], "command": previous["command"]}])
+        results = {**previous, "calls": [*calls, {"machine": results["machine"], "command": results["command"]}]}
 
     def save() -> None:
         if args.out:
@@ -193,8 +284,11 @@ def main(argv: list[str] | None = None) -> None:
             args.out.write_text(json.dumps(results, indent=1))
 
     for name in args.tasks:
-        results["families"].append({"family": name})
-        train_family(name, args, results["families"][-1], save)
+        record = next((fam for fam in results["families"] if fam["family"] == name), None)
+        if record is None:
+            record = {"family": name}
+            results["families"].append(record)
+        train_family(name, args, record, save)
     for fam in results["families"]:
         print(fam["family"], " ".join(f"{p['env_steps'] / 1e6:.1f}M:{p['success']:.0%}" for p in fam["points"]))
 

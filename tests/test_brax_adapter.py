@@ -108,3 +108,79 @@ def test_brax_ppo_benchmark_records_every_eval_point(tmp_path):
     steps = [p["env_steps"] for p in family["points"]]
     assert family["family"] == "reach-v3" and steps[0] == 0 and steps[-1] >= 400 and len(steps) == 2
     assert all(0.0 <= p["success"] <= 1.0 for p in family["points"]) and family["train_s"] > 0
+
+
+TINY = ["--tasks", "reach-v3", "--num-timesteps", "400", "--evals", "3", "--eval-variants", "2", "--num-envs", "4",
+        "--batch-size", "4", "--num-minibatches", "2", "--unroll-length", "5", "--impl", "jax"]
+
+
+def recorded_run(script, tmp_path, points):
+    """A results JSON as `brax_ppo.py TINY` writes it, holding `points` for reach-v3."""
+    out = tmp_path / "ppo.json"
+    args = script.parse_args([*TINY, "--out", str(out)])
+    out.write_text(json.dumps({**script.run_settings(args), "command": "brax_ppo.py " + " ".join(TINY), "machine": {},
+                               "families": [{"family": "reach-v3", "points": points}]}))
+    return out
+
+
+@pytest.mark.parametrize("extra, message", [
+    ([], "already holds eval points (reach-v3): pass --resume"),
+    (["--resume"], "--resume continues the run of --out from --checkpoint-dir: give both"),
+    (["--resume", "--checkpoint-dir", "CKPT", "--seed", "1"], "was made with other settings (seed: 0 there, 1 here)"),
+    (["--resume", "--checkpoint-dir", "CKPT"], "reach-v3 stopped at 200 env steps but its checkpoint"),
+])
+def test_brax_ppo_benchmark_keeps_a_recorded_run_and_checks_a_resume_before_training(extra, message, tmp_path):
+    """An --out with eval points is not overwritten without --resume; a --resume with other settings or
+    without the last point's checkpoint is refused, naming what is wrong, before anything is built."""
+    script = load_script("benchmarks/brax_ppo.py")
+    out = recorded_run(script, tmp_path, [{"env_steps": 0, "success": 0.0, "return": 1.0, "wall_s": 1.0},
+                                          {"env_steps": 200, "success": 0.0, "return": 2.0, "wall_s": 2.0}])
+    before = out.read_text()
+    argv = [*TINY, "--out", str(out), *[str(tmp_path / "ckpt") if a == "CKPT" else a for a in extra]]
+    with pytest.raises(SystemExit, match=message.replace("(", r"\(").replace(")", r"\)")):
+        script.main(argv)
+    assert out.read_text() == before
+
+
+@pytest.mark.slow
+def test_brax_ppo_benchmark_resumes_from_the_last_checkpoint(tmp_path, monkeypatch):
+    """A run cut off after its second eval point (as a call killed by its time limit) continues with
+    --resume from that point's checkpoint, the only one kept: the restored policy scores what was recorded
+    there, and the run ends at the env steps of an uninterrupted one with every point in order."""
+    script = load_script("benchmarks/brax_ppo.py")
+    out, ckpt = tmp_path / "ppo.json", tmp_path / "ckpt"
+    argv = [*TINY, "--out", str(out), "--checkpoint-dir", str(ckpt)]
+    train = script.ppo.train
+
+    class CutOff(Exception):
+        pass
+
+    def cut_after_two_points(**kwargs):
+        at_point, seen = kwargs["policy_params_fn"], []
+
+        def record_then_cut(*point):
+            at_point(*point)
+            seen.append(point[0])
+            if len(seen) == 2:
+                raise CutOff
+        return train(**{**kwargs, "policy_params_fn": record_then_cut})
+
+    monkeypatch.setattr(script.ppo, "train", cut_after_two_points)
+    with pytest.raises(CutOff):
+        script.main(argv)
+    monkeypatch.undo()
+    points = json.loads(out.read_text())["families"][0]["points"]
+    assert [p["env_steps"] for p in points] == [0, 200]
+    assert [p.name for p in (ckpt / "reach-v3").iterdir()] == [f"{200:012d}"]
+
+    script.main([*argv, "--resume"])
+    resumed = json.loads(out.read_text())
+    (family,) = resumed["families"]
+    assert [p["env_steps"] for p in family["points"]] == [0, 200, 400] and family["points"][:2] == points
+    (restored,) = family["restored"]
+    assert restored["env_steps"] == 200 and restored["success"] == points[1]["success"]
+    assert restored["return"] == pytest.approx(points[1]["return"], rel=1e-5)
+    assert len(resumed["calls"]) == 2 and family["points"][2]["wall_s"] > points[1]["wall_s"]
+    assert [p.name for p in (ckpt / "reach-v3").iterdir()] == [f"{400:012d}"]
+    with pytest.raises(SystemExit, match="already holds eval points"):  # done: a rerun without --resume is refused
+        script.main(argv)
