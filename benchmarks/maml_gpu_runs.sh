@@ -8,6 +8,7 @@
 # `tar -xzf ... -C runs`; absent the first time); the call ends by packing runs/gpu into $OUT again.
 # Call it until every run holds eval/eval.json. TRAIN_BUDGET_S (default 380) is each run's training
 # time per call, BUDGET_S (default 540) the call's (gpu_session.sh); the rest is for meta-testing.
+# CACHES_OUT=1 (gpu_session.sh) also hands back the XLA and Warp kernel caches for a fresh machine's first call.
 # ONLY="NAME ..." runs just those (names of their run directories), all side by side (JOBS to limit).
 # IMPL=warp (once warp-lang is staged, gpu_session.sh) runs the reach set under MuJoCo Warp instead, in
 # runs/gpu-warp (packed into $OUT/runs-gpu-warp.tgz): the preset's control on seeds 0 and 1, a meta-batch
