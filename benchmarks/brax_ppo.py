@@ -212,6 +212,9 @@ def train_family(name: str, args: argparse.Namespace, record: dict, save) -> Non
     start = time.perf_counter()
     network_factory = functools.partial(ppo_networks.make_ppo_networks, **PLAYGROUND_NETWORKS)
     environment = BraxAdapter(name, goal_observable=True, impl=args.impl)
+    ckpt_config = ppo_checkpoint.network_config(  # what Brax's checkpoint records of the networks
+        environment.observation_size, environment.action_size, PLAYGROUND_PPO["normalize_observations"],
+        network_factory) if args.checkpoint_dir else None
 
     def at_eval_point(current_step, make_policy, params):
         env_steps = done + int(current_step)
@@ -222,12 +225,11 @@ def train_family(name: str, args: argparse.Namespace, record: dict, save) -> Non
             print(f"{name}: resumed at {done:,d} env steps from {restore}: success {rate:6.1%}  return {ret:8.1f} "
                   f"(recorded: {points[-1]['success']:.1%}, {points[-1]['return']:.1f})", flush=True)
             return
-        if args.checkpoint_dir:
-            config = ppo_checkpoint.network_config(environment.observation_size, environment.action_size,
-                                                   PLAYGROUND_PPO["normalize_observations"], network_factory)
-            ppo_checkpoint.save(args.checkpoint_dir / name, env_steps, params, config)
-            for older in (args.checkpoint_dir / name).iterdir():  # a resume needs the newest only
-                if older.name != checkpoint_path(args, name, env_steps).name:
+        if ckpt_config is not None:
+            newest = checkpoint_path(args, name, env_steps)
+            ppo_checkpoint.save(newest.parent, env_steps, params, ckpt_config)
+            for older in newest.parent.iterdir():  # a resume needs the newest only
+                if older != newest:
                     shutil.rmtree(older)
         points.append({"env_steps": env_steps, "success": rate, "return": ret, "wall_s": wall})
         print(f"{name}: {env_steps:>11,d} env steps  success {rate:6.1%}  return {ret:8.1f}  ({wall:.0f} s)", flush=True)
