@@ -261,7 +261,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--impl", default="auto", help="physics: jax, warp or auto (warp on a GPU with warp-lang)")
     p.add_argument("--out", type=Path, help="JSON results file")
-    p.add_argument("--checkpoint-dir", type=Path, help="save the parameters at every eval point here (DIR/<family>/<env steps>, the newest kept)")
+    # absolute: orbax (under Brax's checkpointing) refuses a relative checkpoint path when it saves
+    p.add_argument("--checkpoint-dir", type=lambda text: Path(text).absolute(), help="save the parameters at every eval point here (DIR/<family>/<env steps>, the newest kept)")
     p.add_argument("--resume", action="store_true", help="continue the run of --out from --checkpoint-dir (module docstring)")
     return p.parse_args(argv)
 

@@ -24,6 +24,8 @@
 # family, 5 fresh-data steps), ML10 with Meta-World's protocol. Set ITERATIONS to the count reached by the
 # call before plus what fits, so that training ends inside the call and the meta-test follows in it
 # (PAPER_ITERATIONS / ML10_ITERATIONS: one run's count, where the two runs stand at different iterations).
+# runs/ is git-ignored: to resume in a later session, commit the handed-back $OUT/runs-gpu-table2.tgz as
+# benchmarks/results/gpu_h100_table2/runs-gpu-table2.tgz (RESULTS.md §10) and unpack it into runs/ first.
 set -u
 train_budget=${TRAIN_BUDGET_S:-380}
 impl=${IMPL:-jax}

@@ -2,10 +2,10 @@
 # impl="warp" against impl="jax" on one GPU (GitHub issue 17 item 4; benchmarks/RESULTS.md §4 and §7),
 # one device call, once warp-lang is staged (gpu_session.sh's header: the call carrying the last part,
 # or any later call on the same warm machine):
-#   OUT=$OUT bash benchmarks/warp_vs_jax_gpu.sh [single | mixed | union | union-step]
+#   OUT=$OUT bash benchmarks/warp_vs_jax_gpu.sh [single | mixed | union | union-step | trace]
 # single (the default): push-v3 env-step latency and throughput at 20 / 200 / 2 000 / 32 768 envs
-#   under both impls, warp also without its per-step overflow check ($MJX_MAML_WARP_OVERFLOW_CHECK=off:
-#   what the check's host callback costs), then the ML10-size meta-iteration of one family (reach-v3,
+#   under both impls, warp also without its overflow check ($MJX_MAML_WARP_OVERFLOW_CHECK=off: what the
+#   check costs; envs/warp_physics.py), then the ML10-size meta-iteration of one family (reach-v3,
 #   20 tasks x 10 episodes x 500 steps, twice) under both.
 # mixed: the mixed-family cases under warp. The single mixed:ML10 program (`--variants vmap`: ten
 #   families' warp steps in one XLA program) failed at its first run on 2026-12-23 with "Warp error:
@@ -17,13 +17,17 @@
 # union: what the mixed case left open. ML10's union scene against its families under warp at the
 #   meta-iteration's sizes (200 envs: ML10-size, 20 per family; 2 000), mixed:ML10 as one program at
 #   524 288 envs, the trainer's default meta-iteration under both impls, and the ten-family ML10-size
-#   iteration without the per-step overflow check (what that check's ten host callbacks a step cost).
+#   iteration without the overflow check (what the check costs; until the twentieth session ten host
+#   callbacks a step, now gated on the device).
 # union-step: the union step itself (envs/union.py, `--mixed-step union`: one physics call per union
 #   scene, ML10's two scene groups; `union-elliptic`: one, every family on the elliptic cone) against
 #   the family-by-family step, under warp: the ten-family ML10-size meta-iteration the three ways, and
 #   mixed:ML10 at 2 000 / 32 768 envs the three ways (a union step costs ~8.7x a family's per env at
 #   8 192 envs, so larger batches belong to the family-by-family step and would not fit one call).
-# Compiled first, timed one after another (gpu_session.sh WARM=1).
+# trace: where the union iteration's env step spends its GPU time, kernel by kernel (step_trace.py: one
+#   profiled run of 20 env steps; the kernels per step, their time, the GPU's idle share): ML10's two union
+#   scenes at the ML10-size iteration's 200 envs, and one family (push-v3) at 200 and 2 000 envs.
+# Compiled first, timed one after another (gpu_session.sh WARM=1; the trace case compiles in its runs).
 set -u
 out=${OUT:?OUT must name the results folder}
 case "${1:-single}" in
@@ -66,6 +70,15 @@ case "${1:-single}" in
       "$mixed --variants union,union-elliptic --out $out/mixed_ml10_warp_union.json"
       "$mixed --variants vmap --out $out/mixed_ml10_warp_vmap.json"
     ) ;;
-  *) echo "unknown case '$1'; allowed: single, mixed, union, union-step" >&2; exit 2 ;;
+  trace)
+    trace="python3 benchmarks/step_trace.py --steps 20 --impl warp"
+    commands=(
+      "$trace --tasks mixed:ML10 --batch 200 --mixed-step union --out $out/trace_ml10_union_200.json"
+      "$trace --tasks push-v3 --batch 200 --out $out/trace_push_200.json"
+      "$trace --tasks push-v3 --batch 2000 --out $out/trace_push_2000.json"
+    )
+    BUDGET_S=${BUDGET_S:-560} bash benchmarks/gpu_session.sh "${commands[@]}"
+    exit ;;
+  *) echo "unknown case '$1'; allowed: single, mixed, union, union-step, trace" >&2; exit 2 ;;
 esac
 WARM=1 BUDGET_S=${BUDGET_S:-560} bash benchmarks/gpu_session.sh "${commands[@]}"

@@ -26,10 +26,14 @@ kept until the next reset; its kernels' own printed warnings are turned off, as 
 solver-iteration bit's, which our 4 Newton iterations set routinely). With the bounds above a
 buffer cannot overflow in a single vmap over the batch; a nested vmap (`vmap(vmap(step))`) hands
 Warp all worlds with the inner vmap's buffer, and any overflow, whatever its cause, stops the run:
-every step checks the bits (one host callback) and raises `WarpOverflowError`, naming the scene,
-the overflowed buffer and its sizes. Contacts are never dropped silently. For measuring what that
-callback costs, $MJX_MAML_WARP_OVERFLOW_CHECK=off (read when a `WarpPhysics` is made; "step", the
-default, checks every step) leaves it out: benchmarks only (benchmarks/RESULTS.md §4).
+every step tests the bits on the device and, in a step where a buffer bit is set, calls back to the
+host, which raises `WarpOverflowError` naming the scene, the overflowed buffer and its sizes.
+Contacts are never dropped silently. The test is a `lax.cond` whose one branch holds the callback, so
+a step that did not overflow pays a one-byte predicate read instead of a host callback (which cost
+0.5-1 ms a call on an H100: benchmarks/RESULTS.md §7). $MJX_MAML_WARP_OVERFLOW_CHECK (read when a
+`WarpPhysics` is made) is for measuring that, benchmarks only: "step" (the default) as above,
+"every-step" the callback at every step whatever the bits (the ungated check, to price the gate),
+"off" no check at all.
 
 World-static geoms. Warp computes the pose of a geom whose body is welded to the world (not under a
 mocap body) once, in `make_data`, and its kinematics skips them (`_geom_local_to_global`). The
@@ -88,7 +92,8 @@ MAX_CONTACTS: dict[tuple[int, int], int] = {
     (_G.mjGEOM_BOX, _G.mjGEOM_BOX): 8,  # the primitive collider: this module disables native CCD
 }
 NATIVE_CCD = False  # box-box through Warp's native CCD (True) or its primitive collider (False, the default)
-OVERFLOW_CHECK_VAR = "MJX_MAML_WARP_OVERFLOW_CHECK"  # "step" (the default) or "off" (module docstring)
+OVERFLOW_CHECK_VAR = "MJX_MAML_WARP_OVERFLOW_CHECK"  # one of OVERFLOW_CHECKS (module docstring)
+OVERFLOW_CHECKS = ("step", "every-step", "off")  # the first is the default
 # Constraint rows of one equality constraint, by mjtEq (a flex constraint: one row per flex edge).
 _EQUALITY_ROWS = {mujoco.mjtEq.mjEQ_CONNECT: 3, mujoco.mjtEq.mjEQ_WELD: 6, mujoco.mjtEq.mjEQ_JOINT: 1,
                   mujoco.mjtEq.mjEQ_TENDON: 1, mujoco.mjtEq.mjEQ_DISTANCE: 1}
@@ -284,10 +289,11 @@ class WarpPhysics:
         self._geom_quat = np.asarray(mjm.geom_quat[self.static_geom_ids], np.float32)
         self._geom_body = np.asarray(mjm.geom_bodyid[self.static_geom_ids], np.int32)
         self._overflow_bits = buffer_overflow_bits()
-        check = os.environ.get(OVERFLOW_CHECK_VAR, "step")
-        if check not in ("step", "off"):
-            raise ValueError(f"${OVERFLOW_CHECK_VAR} must be 'step' or 'off'; got {check!r}")
-        self.checks_overflow = check == "step"
+        check = os.environ.get(OVERFLOW_CHECK_VAR, OVERFLOW_CHECKS[0])
+        if check not in OVERFLOW_CHECKS:
+            raise ValueError(f"${OVERFLOW_CHECK_VAR} must be one of {', '.join(map(repr, OVERFLOW_CHECKS))}; "
+                             f"got {check!r}")
+        self.overflow_check = check
         self.step = self._batched(self._substeps)
 
     # ----------------------------------------------------------------------------- reset
@@ -342,11 +348,18 @@ class WarpPhysics:
 
     # ----------------------------------------------------------------------------- overflow
     def _check(self, data: mjx.Data, worlds: int) -> None:
-        if not self.checks_overflow:
+        """Traces the overflow check of one physics call's output (`overflow_check`, module docstring)."""
+        if self.overflow_check == "off":
             return
         impl = data._impl
         sizes = {"naconmax": impl.naconmax, "njmax": impl.njmax, "worlds": worlds}
-        jax.debug.callback(functools.partial(self.check_overflow, **sizes), impl.overflow, impl.nacon, impl.nefc)
+        report = functools.partial(self.check_overflow, **sizes)
+        flags = (impl.overflow, impl.nacon, impl.nefc)
+        if self.overflow_check == "every-step":
+            jax.debug.callback(report, *flags)
+            return
+        overflowed = jnp.any((impl.overflow & self._overflow_bits) != 0)
+        jax.lax.cond(overflowed, lambda f: jax.debug.callback(report, *f), lambda f: None, flags)
 
     def check_overflow(self, overflow, nacon, nefc, *, naconmax: int, njmax: int, worlds: int) -> None:
         """Raises `WarpOverflowError` if Warp's `overflow` flags (any shape: per world) show a buffer

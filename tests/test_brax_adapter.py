@@ -142,14 +142,23 @@ def test_brax_ppo_benchmark_keeps_a_recorded_run_and_checks_a_resume_before_trai
     assert out.read_text() == before
 
 
+def test_brax_ppo_benchmark_makes_a_relative_checkpoint_dir_absolute(tmp_path, monkeypatch):
+    """orbax (under Brax's checkpointing) refuses to save under a relative path, which stopped the
+    twentieth session's first GPU call at its first eval point: --checkpoint-dir is made absolute."""
+    monkeypatch.chdir(tmp_path)
+    args = load_script("benchmarks/brax_ppo.py").parse_args([*TINY, "--checkpoint-dir", "runs/ckpt"])
+    assert args.checkpoint_dir == tmp_path / "runs" / "ckpt"
+
+
 @pytest.mark.slow
 def test_brax_ppo_benchmark_resumes_from_the_last_checkpoint(tmp_path, monkeypatch):
     """A run cut off after its second eval point (as a call killed by its time limit) continues with
     --resume from that point's checkpoint, the only one kept: the restored policy scores what was recorded
     there, and the run ends at the env steps of an uninterrupted one with every point in order."""
     script = load_script("benchmarks/brax_ppo.py")
+    monkeypatch.chdir(tmp_path)  # a relative --checkpoint-dir, as the GPU calls pass it (orbax wants absolute)
     out, ckpt = tmp_path / "ppo.json", tmp_path / "ckpt"
-    argv = [*TINY, "--out", str(out), "--checkpoint-dir", str(ckpt)]
+    argv = [*TINY, "--out", str(out), "--checkpoint-dir", "ckpt"]
     train = script.ppo.train
 
     class CutOff(Exception):
@@ -165,10 +174,9 @@ def test_brax_ppo_benchmark_resumes_from_the_last_checkpoint(tmp_path, monkeypat
                 raise CutOff
         return train(**{**kwargs, "policy_params_fn": record_then_cut})
 
-    monkeypatch.setattr(script.ppo, "train", cut_after_two_points)
-    with pytest.raises(CutOff):
+    with monkeypatch.context() as patched, pytest.raises(CutOff):
+        patched.setattr(script.ppo, "train", cut_after_two_points)
         script.main(argv)
-    monkeypatch.undo()
     points = json.loads(out.read_text())["families"][0]["points"]
     assert [p["env_steps"] for p in points] == [0, 200]
     assert [p.name for p in (ckpt / "reach-v3").iterdir()] == [f"{200:012d}"]

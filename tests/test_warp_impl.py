@@ -199,7 +199,8 @@ def test_overflow_check_switch_is_validated_and_off_skips_the_check(monkeypatch)
     from envs import warp_physics
 
     monkeypatch.setenv(warp_physics.OVERFLOW_CHECK_VAR, "sometimes")
-    with pytest.raises(ValueError, match=r"MJX_MAML_WARP_OVERFLOW_CHECK must be 'step' or 'off'; got 'sometimes'"):
+    with pytest.raises(ValueError, match=r"MJX_MAML_WARP_OVERFLOW_CHECK must be one of 'step', 'every-step', "
+                                         r"'off'; got 'sometimes'"):
         registry.family_class("push-v3")("warp")
     monkeypatch.setenv(warp_physics.OVERFLOW_CHECK_VAR, "off")
     monkeypatch.setattr(warp_physics, "contact_capacity", lambda mjm: 1)
@@ -207,6 +208,31 @@ def test_overflow_check_switch_is_validated_and_off_skips_the_check(monkeypatch)
     tasks = envs.make_tasks("push-v3", np.asarray(ROLLOUTS["push-v3"]["rand"][:2], np.float32), True)
     state = jax.vmap(env.reset)(jax.random.split(jax.random.PRNGKey(0), 2), tasks)
     jax.block_until_ready(jax.jit(jax.vmap(env.step))(state, jnp.zeros((2, 4))))
+
+
+@needs_warp
+def test_the_host_callback_runs_only_in_a_step_that_overflowed(monkeypatch):
+    """The default check tests Warp's buffer bits on the device and calls back to the host only where
+    one is set: two steps within push's buffers make no callback, where "every-step" (what each step
+    did before; benchmarks) makes one per step (a step that overflows still raises:
+    test_contact_buffer_overflow_raises_a_clear_error)."""
+    from envs import warp_physics
+
+    calls = []
+    monkeypatch.setattr(warp_physics.WarpPhysics, "check_overflow", lambda self, overflow, *a, **k: calls.append(
+        int(np.bitwise_or.reduce(np.asarray(overflow).reshape(-1)) & self._overflow_bits)))
+    tasks = envs.make_tasks("push-v3", np.asarray(ROLLOUTS["push-v3"]["rand"][:2], np.float32), True)
+    for check, expected in (("step", []), ("every-step", [0, 0])):
+        monkeypatch.setenv(warp_physics.OVERFLOW_CHECK_VAR, check)
+        env = registry.family_class("push-v3")("warp")
+        state = jax.vmap(env.reset)(jax.random.split(jax.random.PRNGKey(0), 2), tasks)
+        step = jax.jit(jax.vmap(env.step))
+        calls.clear()
+        for _ in range(2):
+            state = step(state, jnp.zeros((2, 4)))
+        jax.block_until_ready(state)
+        jax.effects_barrier()
+        assert calls == expected, check
 
 
 @needs_warp
