@@ -18,8 +18,8 @@
 # The first six ran on 2026-12-23 (§11, tenth session); the ML1W pair ran on the CPU in the eleventh
 # (§11: 66 / 84 / 82 % after one step on 3 seeds, no better than ML1's 50 goals) and is kept to repeat it under warp.
 # SET=table2 (GitHub issue 18 items 2-3, RESULTS.md §10; needs warp-lang staged) runs PAPER and ML10 at the
-# paper's scale instead, side by side, in runs/gpu-table2 (packed into $OUT/runs-gpu-table2.tgz): 2 tasks per
-# family (20 in all) x 10 episodes x 500 steps per phase, the default settings, `--impl warp --mixed-step union`,
+# paper's scale instead, side by side, in runs/gpu-table2 (packed into $OUT/runs-gpu-table2.tgz): TASKS_PER_FAMILY
+# (default 2: 20 tasks in all) tasks per family x 10 episodes x 500 steps per phase, the default settings, `--impl warp --mixed-step union`,
 # until ITERATIONS (default 1000) meta-iterations; PAPER then meta-tested as Table II (30 test variants per
 # family, 5 fresh-data steps), ML10 with Meta-World's protocol. Set ITERATIONS to the count reached by the
 # call before plus what fits, so that training ends inside the call and the meta-test follows in it
@@ -33,7 +33,7 @@ job="bash benchmarks/gpu_train_job.sh"
 test50() { echo "--variants 50 --adapt-steps 5 --report-steps 0 1 5 --no-baseline --impl $impl --seed $1"; }
 reach="--task-set ML1:reach-v3 --preset large --iterations 45 --checkpoint-every 5 --impl $impl"
 wide="--imports examples.wide_goals ${reach/ML1:reach-v3/ML1W:reach-v3}"  # ML1's test goals, 1 000 training goals
-scale="--meta-batch-size 2 --episodes-per-task 10 --horizon 500 --checkpoint-every 5 --impl warp --mixed-step union"
+scale="--meta-batch-size ${TASKS_PER_FAMILY:-2} --episodes-per-task 10 --horizon 500 --checkpoint-every 5 --impl warp --mixed-step union"
 push="--task-set ML1:push-v3 --meta-batch-size 20 --episodes-per-task 10 --iterations 80 --checkpoint-every 5 --impl $impl"
 case "${SET:-$impl}" in
   table2) root=gpu-table2 runs=(
