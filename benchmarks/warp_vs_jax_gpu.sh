@@ -30,6 +30,7 @@
 # Compiled first, timed one after another (gpu_session.sh WARM=1; the trace case compiles in its runs).
 set -u
 out=${OUT:?OUT must name the results folder}
+warm=1
 case "${1:-single}" in
   single)
     throughput="python3 benchmarks/env_throughput.py --tasks push-v3 --batch-sizes ${SIZES:-20,200,2000,32768} --variants vmap --steps 50 --repeats 2"
@@ -77,8 +78,7 @@ case "${1:-single}" in
       "$trace --tasks push-v3 --batch 200 --out $out/trace_push_200.json"
       "$trace --tasks push-v3 --batch 2000 --out $out/trace_push_2000.json"
     )
-    BUDGET_S=${BUDGET_S:-560} bash benchmarks/gpu_session.sh "${commands[@]}"
-    exit ;;
+    warm=0 ;;  # step_trace.py compiles, warms up and times in its own run
   *) echo "unknown case '$1'; allowed: single, mixed, union, union-step, trace" >&2; exit 2 ;;
 esac
-WARM=1 BUDGET_S=${BUDGET_S:-560} bash benchmarks/gpu_session.sh "${commands[@]}"
+WARM=$warm BUDGET_S=${BUDGET_S:-560} bash benchmarks/gpu_session.sh "${commands[@]}"
