@@ -39,7 +39,6 @@ import common
 import env_throughput
 import jax
 
-MIXED_STEPS = ("per-family", "union", "union-elliptic")
 WARP_KERNEL_MARK = "_cuda_kernel_"  # Warp's CUDA kernels: <key>_cuda_kernel_forward / _backward
 COPY_PREFIXES = ("memcpy", "memset")
 
@@ -131,7 +130,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--batch", type=int, default=200, help="envs (rounded up to a multiple of the families)")
     p.add_argument("--steps", type=int, default=20, help="env steps in the traced run")
     p.add_argument("--impl", default="auto", choices=common.envs.impls.CHOICES)
-    p.add_argument("--mixed-step", default="per-family", choices=MIXED_STEPS, help="how a mixed batch is stepped (env_throughput.py's variants)")
+    p.add_argument("--mixed-step", default="per-family", choices=common.envs.task_sets.MIXED_STEPS,
+                   help="how a mixed batch is stepped (envs.task_sets.MIXED_STEPS; auto: union under warp)")
     p.add_argument("--top", type=int, default=25, help="kernel and host event names listed")
     p.add_argument("--trace-dir", type=Path, help="keep the trace here (default: a temporary folder, deleted)")
     p.add_argument("--out", type=Path, help="write the summary here (JSON)")
@@ -143,7 +143,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         args.families = env_throughput.mixed_families(args.tasks)
     except (KeyError, ValueError) as error:
         raise SystemExit(f"--tasks: {error}") from None
-    if args.mixed_step != "per-family" and len(args.families) < 2:
+    if args.mixed_step not in ("per-family", "auto") and len(args.families) < 2:
         raise SystemExit(f"--mixed-step {args.mixed_step} steps a mix of families; --tasks {args.tasks} is one")
     return args
 
@@ -151,8 +151,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 def main(argv: list[str] | None = None) -> dict:
     args = parse_args(argv)
     impl = common.envs.impls.resolve(args.impl)
+    mixed_step = common.envs.task_sets.resolve_mixed_step(args.mixed_step, impl, len(args.families))
     batch, block = env_throughput.plan(len(args.families), args.batch, 1, 0)
-    program = common.SteppingProgram(args.families, batch, args.steps, 1, block, impl, args.mixed_step)
+    program = common.SteppingProgram(args.families, batch, args.steps, 1, block, impl, mixed_step)
     state, actions = program.inputs()
     run = program.run_fn().lower(state, actions).compile()
     state, _ = jax.block_until_ready(run(state, actions))  # warm-up
@@ -167,9 +168,9 @@ def main(argv: list[str] | None = None) -> dict:
             traced_s = time.perf_counter() - t
         summary = summarize(read_trace(trace_dir), args.steps, traced_s, args.top)
     result = {"machine": common.machine_info(), "command": " ".join(["benchmarks/step_trace.py", *(argv or sys.argv[1:])]),
-              "tasks": args.tasks, "families": list(args.families), "batch": batch, "impl": impl, "mixed_step": args.mixed_step,
+              "tasks": args.tasks, "families": list(args.families), "batch": batch, "impl": impl, "mixed_step": mixed_step,
               "untraced_ms_per_step": 1e3 * untraced_s / args.steps, **summary}
-    print(f"{args.tasks} x {batch} envs, impl {impl}, {args.mixed_step}: {result['untraced_ms_per_step']:.2f} ms per env step "
+    print(f"{args.tasks} x {batch} envs, impl {impl}, {mixed_step}: {result['untraced_ms_per_step']:.2f} ms per env step "
           f"untraced, {summary['wall_us_per_step'] / 1e3:.2f} traced")
     for name, device in summary["devices"].items():
         print(f"  {name}: {device['kernels_per_step']:.0f} kernels per step, {device['busy_us_per_step']:.0f} us busy, "
