@@ -26,7 +26,7 @@ import envs.task_sets
 import jax
 import jax.numpy as jnp
 import numpy as np
-from envs import layout
+from envs import layout, warp_physics
 from envs.scene import FRAME_SKIP
 from jax.sharding import Mesh, NamedSharding, PartitionSpec as P
 
@@ -289,6 +289,8 @@ def machine_info() -> dict:
         "mujoco": mujoco.__version__,
         "mujoco_mjx": mjx_version,
         "xla_flags": os.environ.get("XLA_FLAGS", ""),
+        # envs/warp_physics.py's benchmark switches, where set (unset: their defaults)
+        "warp_switches": {var: os.environ[var] for var in warp_physics.SWITCHES if var in os.environ},
         "load_average": load_average(),
     }
 

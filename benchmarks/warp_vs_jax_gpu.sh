@@ -2,7 +2,7 @@
 # impl="warp" against impl="jax" on one GPU (GitHub issue 17 item 4; benchmarks/RESULTS.md §4 and §7),
 # one device call, once warp-lang is staged (gpu_session.sh's header: the call carrying the last part,
 # or any later call on the same warm machine):
-#   OUT=$OUT bash benchmarks/warp_vs_jax_gpu.sh [single | mixed | union | union-step | trace]
+#   OUT=$OUT bash benchmarks/warp_vs_jax_gpu.sh [single | mixed | union | union-step | trace | step-calls | graph-modes]
 # single (the default): push-v3 env-step latency and throughput at 20 / 200 / 2 000 / 32 768 envs
 #   under both impls, warp also without its overflow check ($MJX_MAML_WARP_OVERFLOW_CHECK=off: what the
 #   check costs; envs/warp_physics.py), then the ML10-size meta-iteration of one family (reach-v3,
@@ -27,6 +27,11 @@
 # trace: where the union iteration's env step spends its GPU time, kernel by kernel (step_trace.py: one
 #   profiled run of 20 env steps; the kernels per step, their time, the GPU's idle share): ML10's two union
 #   scenes at the ML10-size iteration's 200 envs, and one family (push-v3) at 200 and 2 000 envs.
+# step-calls: one Warp call per env step ($MJX_MAML_WARP_STEP_CALLS=fused: FRAME_SKIP steps and the
+#   kinematics pass in one FFI call, envs/warp_physics.py) against the default six: the ten-family
+#   ML10-size iteration with the union step, and push-v3's env step at 20 / 200 / 2 000 / 32 768 envs.
+# graph-modes: Warp's CUDA-graph modes ($MJX_MAML_WARP_GRAPH_MODE) on push-v3's fused step at 20 / 200 /
+#   2 000 envs, then the union step's trace with the fused step.
 # Compiled first, timed one after another (gpu_session.sh WARM=1; the trace case compiles in its runs).
 set -u
 out=${OUT:?OUT must name the results folder}
@@ -79,6 +84,23 @@ case "${1:-single}" in
       "$trace --tasks push-v3 --batch 2000 --out $out/trace_push_2000.json"
     )
     warm=0 ;;  # step_trace.py compiles, warms up and times in its own run
-  *) echo "unknown case '$1'; allowed: single, mixed, union, union-step, trace" >&2; exit 2 ;;
+  step-calls)
+    iteration="python3 benchmarks/meta_iteration.py --size ml10 --families ML10 --repeats 2 --skip-pieces --impl warp --mixed-step union"
+    throughput="python3 benchmarks/env_throughput.py --tasks push-v3 --batch-sizes 20,200,2000,32768 --variants vmap --steps 50 --repeats 2 --impl warp"
+    commands=(
+      "MJX_MAML_WARP_STEP_CALLS=fused $iteration --out $out/union_fused.json"
+      "MJX_MAML_WARP_STEP_CALLS=substeps $iteration --out $out/union_substeps.json"
+      "MJX_MAML_WARP_STEP_CALLS=fused $throughput --out $out/push_fused.json"
+      "MJX_MAML_WARP_STEP_CALLS=substeps $throughput --out $out/push_substeps.json"
+    ) ;;
+  graph-modes)
+    throughput="MJX_MAML_WARP_STEP_CALLS=fused python3 benchmarks/env_throughput.py --tasks push-v3 --batch-sizes 20,200,2000 --variants vmap --steps 50 --repeats 2 --impl warp"
+    commands=()
+    for mode in warp jax warp-staged warp-staged-ex none; do
+      commands+=("MJX_MAML_WARP_GRAPH_MODE=$mode $throughput --out $out/push_fused_graph_$mode.json")
+    done
+    commands+=("MJX_MAML_WARP_STEP_CALLS=fused python3 benchmarks/step_trace.py --steps 20 --impl warp --tasks mixed:ML10 --batch 200 --mixed-step union --out $out/trace_ml10_union_200_fused.json")
+    warm=0 ;;
+  *) echo "unknown case '$1'; allowed: single, mixed, union, union-step, trace, step-calls, graph-modes" >&2; exit 2 ;;
 esac
 WARM=$warm BUDGET_S=${BUDGET_S:-560} bash benchmarks/gpu_session.sh "${commands[@]}"

@@ -35,6 +35,16 @@ a step that did not overflow pays a one-byte predicate read instead of a host ca
 "every-step" the callback at every step whatever the bits (the ungated check, to price the gate),
 "off" no check at all.
 
+One call per env step. `mjx.step` on Warp is one FFI call per physics step, so an env step is
+`scene.FRAME_SKIP` + 1 calls (the kinematics pass), each a Python callback in Warp's FFI handler that
+looks up or captures a CUDA graph for its buffers before it launches. `fused_step` makes the chain one
+call ($MJX_MAML_WARP_STEP_CALLS: "substeps", the default, or "fused"; the same kernels in the same
+order, bit-for-bit equal states: tests/test_warp_impl.py). $MJX_MAML_WARP_GRAPH_MODE chooses the
+graph capture of every call of the scene (`warp.JaxCallableGraphMode`: "warp", mujoco-mjx's default on a
+GPU, replays a graph per set of buffer addresses; "jax" lets XLA capture the call in its own command
+buffers; the staged modes copy through fixed buffers; "none"). Both are benchmark switches (read when a
+`WarpPhysics` is made, recorded in every benchmark result); benchmarks/RESULTS.md §7 measures them.
+
 World-static geoms. Warp computes the pose of a geom whose body is welded to the world (not under a
 mocap body) once, in `make_data`, and its kinematics skips them (`_geom_local_to_global`). The
 envs move fixtures welded to the world per env through `body_pos` (the drawer case, door frames,
@@ -62,6 +72,7 @@ from __future__ import annotations
 import copy
 import functools
 import os
+import types
 
 import jax
 import jax.numpy as jnp
@@ -94,6 +105,11 @@ MAX_CONTACTS: dict[tuple[int, int], int] = {
 NATIVE_CCD = False  # box-box through Warp's native CCD (True) or its primitive collider (False, the default)
 OVERFLOW_CHECK_VAR = "MJX_MAML_WARP_OVERFLOW_CHECK"  # one of OVERFLOW_CHECKS (module docstring)
 OVERFLOW_CHECKS = ("step", "every-step", "off")  # the first is the default
+STEP_CALLS_VAR = "MJX_MAML_WARP_STEP_CALLS"  # one of STEP_CALLS (module docstring, "One call per env step")
+STEP_CALLS = ("substeps", "fused")  # the first is the default
+GRAPH_MODE_VAR = "MJX_MAML_WARP_GRAPH_MODE"  # one of GRAPH_MODES (module docstring, "One call per env step")
+GRAPH_MODES = ("default", "warp", "jax", "warp-staged", "warp-staged-ex", "none")  # "default": mujoco-mjx's choice
+SWITCHES = (OVERFLOW_CHECK_VAR, STEP_CALLS_VAR, GRAPH_MODE_VAR)  # the benchmark switches, read when a WarpPhysics is made
 # Constraint rows of one equality constraint, by mjtEq (a flex constraint: one row per flex edge).
 _EQUALITY_ROWS = {mujoco.mjtEq.mjEQ_CONNECT: 3, mujoco.mjtEq.mjEQ_WELD: 6, mujoco.mjtEq.mjEQ_JOINT: 1,
                   mujoco.mjtEq.mjEQ_TENDON: 1, mujoco.mjtEq.mjEQ_DISTANCE: 1}
@@ -196,6 +212,57 @@ def static_geoms(mjm: mujoco.MjModel) -> np.ndarray:
     return np.flatnonzero(static).astype(np.int32)
 
 
+def _env_choice(var: str, choices: tuple[str, ...]) -> str:
+    """$var's value, one of `choices` (the first when unset); a ValueError naming both otherwise."""
+    value = os.environ.get(var, choices[0])
+    if value not in choices:
+        raise ValueError(f"${var} must be one of {', '.join(map(repr, choices))}; got {value!r}")
+    return value
+
+
+@functools.cache
+def fused_step(frames: int):
+    """One env step's physics as ONE MuJoCo Warp FFI call: `frames` x `mujoco_warp.step`, then
+    `mujoco_warp.kinematics`, where `mjx.step` makes one call per physics step (and `mjx.kinematics`
+    one more). It is mujoco-mjx's own Warp step (`mujoco.mjx.warp.forward.step`: the same marshalling,
+    buffers and graph capture) whose shim calls the chain instead of one `mujoco_warp.step`: the shim
+    and its caller are rebound to new globals, nothing of mujoco-mjx is copied or changed. Kinematics'
+    outputs are a subset of the step's in-out buffers, so every field the chain writes comes back.
+
+    Returns:
+      step(model, data) -> data, with mujoco-mjx's vmap rule (one batch of worlds per call).
+    """
+    from mujoco.mjx.third_party import mujoco_warp
+    from mujoco.mjx.warp import ffi, forward
+
+    class Chain:  # stands in for the shim's `mjwarp` module
+        @staticmethod
+        def step(m, d):
+            for _ in range(frames):
+                mujoco_warp.step(m, d)
+            mujoco_warp.kinematics(m, d)
+
+    def rebound(fn, name, **names):
+        new = types.FunctionType(fn.__code__, {**fn.__globals__, **names}, name, fn.__defaults__, fn.__closure__)
+        new.__annotations__, new.__kwdefaults__, new.__qualname__ = dict(fn.__annotations__), fn.__kwdefaults__, name
+        return new
+
+    shim = ffi.format_args_for_warp(rebound(forward._step_shim.__wrapped__, f"_step{frames}_shim", mjwarp=Chain))
+    impl = rebound(forward._step_jax_impl, f"_step{frames}_jax_impl", _step_shim=shim)
+
+    @jax.custom_batching.custom_vmap
+    @ffi.marshal_jax_warp_callable
+    def step(m, d):
+        return impl(m, d)
+
+    @step.def_vmap
+    @ffi.marshal_custom_vmap
+    def step_vmap(unused_axis_size, is_batched, m, d):
+        return step(m, d), is_batched[1]
+
+    return step
+
+
 def _overflow_types():
     from mujoco.mjx.third_party.mujoco_warp._src.types import OverflowType
 
@@ -282,19 +349,20 @@ class WarpPhysics:
         model = mjx.put_model(mjm, impl="warp")
         # Warp's kernels print a warning per substep and world on any overflow (the solver's 4-iteration
         # cap included); `check_overflow` reports what matters, once.
-        self.model = model.replace(opt=model.opt.replace(_impl=model.opt._impl.replace(warn_overflow=0)))
+        options = {"warn_overflow": 0}
+        graph_mode = _env_choice(GRAPH_MODE_VAR, GRAPH_MODES)
+        if graph_mode != "default":
+            options["graph_mode"] = getattr(warp.JaxCallableGraphMode, graph_mode.upper().replace("-", "_"))
+        self.model = model.replace(opt=model.opt.replace(_impl=model.opt._impl.replace(**options)))
         self.data0 = mjx.make_data(mjm, impl="warp", naconmax=self.contacts_per_world, njmax=self.njmax)
         self.static_geom_ids = static_geoms(mjm)
         self._geom_pos = np.asarray(mjm.geom_pos[self.static_geom_ids], np.float32)
         self._geom_quat = np.asarray(mjm.geom_quat[self.static_geom_ids], np.float32)
         self._geom_body = np.asarray(mjm.geom_bodyid[self.static_geom_ids], np.int32)
         self._overflow_bits = buffer_overflow_bits()
-        check = os.environ.get(OVERFLOW_CHECK_VAR, OVERFLOW_CHECKS[0])
-        if check not in OVERFLOW_CHECKS:
-            raise ValueError(f"${OVERFLOW_CHECK_VAR} must be one of {', '.join(map(repr, OVERFLOW_CHECKS))}; "
-                             f"got {check!r}")
-        self.overflow_check = check
-        self.step = self._batched(self._substeps)
+        self.overflow_check = _env_choice(OVERFLOW_CHECK_VAR, OVERFLOW_CHECKS)
+        self.step_calls = _env_choice(STEP_CALLS_VAR, STEP_CALLS)
+        self.step = self._batched(fused_step(scene.FRAME_SKIP) if self.step_calls == "fused" else self._substeps)
 
     # ----------------------------------------------------------------------------- reset
     def refresh_static_geoms(self, data: mjx.Data) -> mjx.Data:

@@ -23,62 +23,11 @@ import pytest
 import envs
 from envs import registry, task_sets
 from envs.core import sanitize_action
+from envs.experts import SCRIPTED_POLICIES as POLICIES
 from examples import battery_removal  # noqa: F401  (registers a family without Meta-World data)
 from tests.conftest import BATCH, stepping_params
 
 DATA = Path(__file__).parent / "data" / "metaworld"
-POLICIES = {
-    "reach-v3": "SawyerReachV3Policy",
-    "push-v3": "SawyerPushV3Policy",
-    "sweep-into-v3": "SawyerSweepIntoV3Policy",
-    "handle-pull-v3": "SawyerHandlePullV3Policy",
-    "drawer-close-v3": "SawyerDrawerCloseV3Policy",
-    "pick-place-v3": "SawyerPickPlaceV3Policy",
-    "door-open-v3": "SawyerDoorOpenV3Policy",
-    "drawer-open-v3": "SawyerDrawerOpenV3Policy",
-    "button-press-v3": "SawyerButtonPressV3Policy",
-    "window-open-v3": "SawyerWindowOpenV3Policy",
-    "sweep-v3": "SawyerSweepV3Policy",
-    "coffee-push-v3": "SawyerCoffeePushV3Policy",
-    "button-press-topdown-v3": "SawyerButtonPressTopdownV3Policy",
-    "lever-pull-v3": "SawyerLeverPullV3Policy",
-    "peg-insert-side-v3": "SawyerPegInsertionSideV3Policy",
-    "basketball-v3": "SawyerBasketballV3Policy",
-    "door-close-v3": "SawyerDoorCloseV3Policy",
-    "shelf-place-v3": "SawyerShelfPlaceV3Policy",
-    "window-close-v3": "SawyerWindowCloseV3Policy",
-    "button-press-wall-v3": "SawyerButtonPressWallV3Policy",
-    "button-press-topdown-wall-v3": "SawyerButtonPressTopdownWallV3Policy",
-    "reach-wall-v3": "SawyerReachWallV3Policy",
-    "push-wall-v3": "SawyerPushWallV3Policy",
-    "handle-press-v3": "SawyerHandlePressV3Policy",
-    "handle-press-side-v3": "SawyerHandlePressSideV3Policy",
-    "handle-pull-side-v3": "SawyerHandlePullSideV3Policy",
-    "push-back-v3": "SawyerPushBackV3Policy",
-    "plate-slide-v3": "SawyerPlateSlideV3Policy",
-    "plate-slide-side-v3": "SawyerPlateSlideSideV3Policy",
-    "plate-slide-back-v3": "SawyerPlateSlideBackV3Policy",
-    "plate-slide-back-side-v3": "SawyerPlateSlideBackSideV3Policy",
-    "coffee-button-v3": "SawyerCoffeeButtonV3Policy",
-    "coffee-pull-v3": "SawyerCoffeePullV3Policy",
-    "dial-turn-v3": "SawyerDialTurnV3Policy",
-    "faucet-open-v3": "SawyerFaucetOpenV3Policy",
-    "faucet-close-v3": "SawyerFaucetCloseV3Policy",
-    "hand-insert-v3": "SawyerHandInsertV3Policy",
-    "pick-out-of-hole-v3": "SawyerPickOutOfHoleV3Policy",
-    "pick-place-wall-v3": "SawyerPickPlaceWallV3Policy",
-    "stick-push-v3": "SawyerStickPushV3Policy",
-    "stick-pull-v3": "SawyerStickPullV3Policy",
-    "hammer-v3": "SawyerHammerV3Policy",
-    "box-close-v3": "SawyerBoxCloseV3Policy",
-    "bin-picking-v3": "SawyerBinPickingV3Policy",
-    "peg-unplug-side-v3": "SawyerPegUnplugSideV3Policy",
-    "assembly-v3": "SawyerAssemblyV3Policy",
-    "soccer-v3": "SawyerSoccerV3Policy",
-    "door-lock-v3": "SawyerDoorLockV3Policy",
-    "door-unlock-v3": "SawyerDoorUnlockV3Policy",
-    "disassemble-v3": "SawyerDisassembleV3Policy",
-}
 
 
 def reference(name: str) -> dict[str, np.ndarray]:

@@ -5,13 +5,12 @@ from __future__ import annotations
 import json
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 import pytest
-from test_fidelity import DATA, POLICIES
+from test_fidelity import DATA
 
 import envs
-from envs import scene, union
+from envs import experts, scene, union
 from envs.task_sets import ML10_TRAIN
 
 # Two elliptic-cone cylinder families and two pyramidal fixture families: two union scenes.
@@ -162,20 +161,7 @@ EXPERT_CASES = [(name, None) for name in ML10_TRAIN] + [
 def test_scripted_policy_succeeds_on_90_percent_in_ml10s_union_scene(name, cone):
     """Meta-World's expert on 20 variants of each ML10 family, stepped in ML10's union scene of its group
     (`cone` None: the families' own cones, two unions; "elliptic": one union, `--mixed-step union-elliptic`)."""
-    import metaworld.policies
-
-    env = union.UnionEnv(group_of(name, cone), cone=cone)
-    policy = getattr(metaworld.policies, POLICIES[name])()
-    tasks = envs.sample_tasks(jax.random.PRNGKey(0), name, 20, goal_observable=True)
-    state = jax.jit(jax.vmap(env.reset))(jax.random.split(jax.random.PRNGKey(1), 20), tasks)
-    step = jax.jit(jax.vmap(env.step))
-    succeeded = np.zeros(20, bool)
-    for _ in range(envs.EPISODE_LENGTH):
-        actions = np.stack([policy.get_action(o) for o in np.asarray(state.obs, np.float64)])
-        state = step(state, jnp.asarray(actions, jnp.float32))
-        succeeded |= np.asarray(state.info["success"]) > 0
-        if succeeded.all():
-            break
+    succeeded = experts.expert_success(union.UnionEnv(group_of(name, cone), cone=cone), name, 20)
     real = json.loads((DATA / "scripted_success.json").read_text())
     assert succeeded.mean() >= 0.9, f"{name}: {succeeded.mean():.0%} (real Meta-World: {real['tasks'][name]['success_rate']:.0%})"
 

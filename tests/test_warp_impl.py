@@ -211,6 +211,36 @@ def test_overflow_check_switch_is_validated_and_off_skips_the_check(monkeypatch)
 
 
 @needs_warp
+@pytest.mark.parametrize("name", ["push-v3", "drawer-close-v3"])
+def test_the_fused_step_equals_the_substeps_bit_for_bit(name, monkeypatch):
+    """$MJX_MAML_WARP_STEP_CALLS=fused (one Warp call per env step: FRAME_SKIP steps and the kinematics
+    pass) runs the kernels of the default's six calls in the same order: every reward, success flag
+    and observation of the contact-making rollout is equal (drawer-close-v3: fixtures moved per env)."""
+    from envs import warp_physics
+
+    plan = ROLLOUTS[name]
+    rand = np.asarray(plan["rand"], np.float32)
+    tasks = envs.make_tasks(name, rand, goal_observable=True)
+    reset_obs = np.asarray(rollouts(name)["jax"][0].obs)
+    actions = open_loop_actions(name, reset_obs, rand, plan["steps"], plan.get("move_steps", plan["steps"] * 2 // 3))
+    monkeypatch.setenv(warp_physics.STEP_CALLS_VAR, "fused")
+    env = registry.family_class(name)("warp")  # envs.make's cached env was built with the default
+    assert env._warp.step_calls == "fused"
+    for substeps, one_call in zip(rollouts(name)["warp"][1], rollout(env, tasks, actions)[1]):
+        np.testing.assert_array_equal(substeps, one_call)
+
+
+@needs_warp
+@pytest.mark.parametrize("var", ["STEP_CALLS_VAR", "GRAPH_MODE_VAR"])
+def test_step_switches_are_validated_naming_the_value(var, monkeypatch):
+    from envs import warp_physics
+
+    monkeypatch.setenv(getattr(warp_physics, var), "fast")
+    with pytest.raises(ValueError, match=rf"\${getattr(warp_physics, var)} must be one of '.*'; got 'fast'"):
+        registry.family_class("push-v3")("warp")
+
+
+@needs_warp
 def test_the_host_callback_runs_only_in_a_step_that_overflowed(monkeypatch):
     """The default check tests Warp's buffer bits on the device and calls back to the host only where
     one is set: two steps within push's buffers make no callback, where "every-step" (what each step
