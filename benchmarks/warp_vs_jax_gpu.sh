@@ -31,7 +31,8 @@
 #   kinematics pass in one FFI call, envs/warp_physics.py) against the default six: the ten-family
 #   ML10-size iteration with the union step, and push-v3's env step at 20 / 200 / 2 000 / 32 768 envs.
 # graph-modes: Warp's CUDA-graph modes ($MJX_MAML_WARP_GRAPH_MODE) on push-v3's fused step at 20 / 200 /
-#   2 000 envs, then the union step's trace with the fused step.
+#   2 000 envs, then the union step's trace with the fused step. Measured in part on 2026-12-25 (RESULTS.md
+#   §7, twenty-first session): "jax" fails (CUDA_ERROR_NOT_SUPPORTED), "warp-staged" is 12-26 % slower.
 # Compiled first, timed one after another (gpu_session.sh WARM=1; the trace case compiles in its runs).
 set -u
 out=${OUT:?OUT must name the results folder}

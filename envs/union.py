@@ -28,8 +28,8 @@ that can, and `UnionVectorEnv` steps one union per group (ML10: the three cylind
 elliptic cone, the seven others with the pyramidal one: two physics calls per env step instead of ten).
 `UnionVectorEnv(..., cone="elliptic")` puts every family of a table on Meta-World's elliptic cone
 instead (ML10: one call; the pyramidal families' contacts then differ from their own scenes', as
-Meta-World's do: peg-insert-side's scripted expert drops to 80 % there, from >= 90 % in its own
-scene; tests/test_union.py).
+Meta-World's do: peg-insert-side's scripted expert succeeds on 80 % of the tests' 20 variants there and
+86 % of 50, against >= 90 % and 92 % in its own scene; tests/test_union.py, benchmarks/expert_rate.py).
 """
 
 from __future__ import annotations

@@ -41,9 +41,12 @@ looks up or captures a CUDA graph for its buffers before it launches. `fused_ste
 call ($MJX_MAML_WARP_STEP_CALLS: "substeps", the default, or "fused"; the same kernels in the same
 order, bit-for-bit equal states: tests/test_warp_impl.py). $MJX_MAML_WARP_GRAPH_MODE chooses the
 graph capture of every call of the scene (`warp.JaxCallableGraphMode`: "warp", mujoco-mjx's default on a
-GPU, replays a graph per set of buffer addresses; "jax" lets XLA capture the call in its own command
-buffers; the staged modes copy through fixed buffers; "none"). Both are benchmark switches (read when a
-`WarpPhysics` is made, recorded in every benchmark result); benchmarks/RESULTS.md §7 measures them.
+GPU, replays a graph per set of buffer addresses; "jax" would let XLA capture the call in its own
+command buffers, which fails on a GPU: MuJoCo Warp's conditional graph nodes cannot be a child graph;
+the staged modes copy through fixed buffers; "none"). Both are benchmark switches (read when a
+`WarpPhysics` is made, recorded in every benchmark result); measured on an H200 (benchmarks/RESULTS.md
+§7), neither pays: the fused step takes 2 % off the union iteration, the staged modes add 12-26 %;
+the step's time is in Warp's kernels, not in the calls.
 
 World-static geoms. Warp computes the pose of a geom whose body is welded to the world (not under a
 mocap body) once, in `make_data`, and its kinematics skips them (`_geom_local_to_global`). The

@@ -353,6 +353,7 @@ def train(config: TrainConfig) -> Path:
 
     started = time.perf_counter()
     algorithm, settings = load_algorithm(config)
+    import envs.runtime
     import envs.task_sets
     import jax
     from tensorboardX import SummaryWriter
@@ -371,7 +372,11 @@ def train(config: TrainConfig) -> Path:
     config = dataclasses.replace(config, impl=envs.task_sets.impl_of(task_set),  # "auto" resolved, for config.json
                                  mixed_step=envs.task_sets.mixed_step_of(task_set))
     families = tuple(task_set.train_families)
-    env = task_set.make_env(families, settings.envs_per_family(n_devices))
+    envs_per_family = settings.envs_per_family(n_devices)
+    # every family's envs on each device (PAPER's ten families: ten times meta_batch_size x episodes)
+    if mesh.devices.flat[0].platform == "cpu" and envs.runtime.lapack_may_deadlock(n_devices, len(families) * envs_per_family):
+        envs.runtime.use_xla_linalg_on_cpu()  # before anything (the env's settle included) lowers a Cholesky
+    env = task_set.make_env(families, envs_per_family)
     learner = algorithm.make_learner(settings, env, task_set, mesh)
     train_state = learner.init(jax.random.PRNGKey(config.seed))
     is_writer = config.process_id == 0
@@ -526,10 +531,6 @@ def main(argv: list[str] | None = None) -> None:
 
             cpu_devices = config.cpu_devices or default_cpu_devices(settings.meta_batch_size)
             envs.runtime.configure(cpu_devices=cpu_devices)
-            # an algorithm without episodes per task steps one env per task
-            envs_per_device = settings.meta_batch_size * getattr(settings, "episodes_per_task", 1) // cpu_devices
-            if envs.runtime.lapack_may_deadlock(cpu_devices, envs_per_device):
-                envs.runtime.use_xla_linalg_on_cpu()
         train(config)
     except ValueError as err:
         cli.exit_with_error(PROG, err, 2)

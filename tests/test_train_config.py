@@ -194,3 +194,22 @@ def test_a_meta_batch_that_does_not_split_over_the_devices_is_named():
     assert MAMLConfig(meta_batch_size=4, episodes_per_task=3).envs_per_family(2) == 6
     with pytest.raises(ValueError, match=r"meta_batch_size 3 does not divide over 2 devices; use a multiple of 2"):
         MAMLConfig(meta_batch_size=3).envs_per_family(2)
+
+
+def test_the_lapack_guard_counts_the_envs_of_every_family(monkeypatch, tmp_path):
+    """`envs.runtime.lapack_may_deadlock` is asked with every family's envs per device: PAPER's ten
+    families at 2 tasks x 3 episodes step 60 envs, which hung on two host devices while the trainer
+    counted one family's (6) and kept jaxlib's LAPACK (twenty-first session)."""
+    import envs.runtime
+
+    class Asked(Exception):
+        pass
+
+    def asked(host_devices, envs_per_device):
+        raise Asked(host_devices, envs_per_device)
+
+    monkeypatch.setattr(envs.runtime, "lapack_may_deadlock", asked)
+    maml = dataclasses.replace(TINY, meta_batch_size=len(jax.devices()) * 2, episodes_per_task=3)
+    with pytest.raises(Asked) as err:
+        train(TrainConfig(task_set="PAPER", out_dir=tmp_path / "out", maml=maml))
+    assert err.value.args == (len(jax.devices()), 10 * 2 * 3)
