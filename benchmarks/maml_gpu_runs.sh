@@ -19,13 +19,16 @@
 # (§11: 66 / 84 / 82 % after one step on 3 seeds, no better than ML1's 50 goals) and is kept to repeat it under warp.
 # SET=table2 (GitHub issue 18 items 2-3, RESULTS.md §10; needs warp-lang staged) runs PAPER and ML10 at the
 # paper's scale instead, side by side, in runs/gpu-table2 (packed into $OUT/runs-gpu-table2.tgz): TASKS_PER_FAMILY
-# (default 2: 20 tasks in all) tasks per family x 10 episodes x 500 steps per phase, the default settings, `--impl warp --mixed-step union`,
+# (default 10: 100 tasks in all, 1 M env steps per iteration in ~10 s on an H200, as 20 tasks take on an H100;
+# the sixteenth to twentieth sessions' runs used 2) tasks per family x 10 episodes x 500 steps per phase,
+# the default settings, `--impl warp --mixed-step union`,
 # until ITERATIONS (default 1000) meta-iterations; PAPER then meta-tested as Table II (30 test variants per
 # family, 5 fresh-data steps), ML10 with Meta-World's protocol. Set ITERATIONS to the count reached by the
 # call before plus what fits, so that training ends inside the call and the meta-test follows in it
 # (PAPER_ITERATIONS / ML10_ITERATIONS: one run's count, where the two runs stand at different iterations).
 # runs/ is git-ignored: to resume in a later session, commit the handed-back $OUT/runs-gpu-table2.tgz as
-# benchmarks/results/gpu_h100_table2/runs-gpu-table2.tgz (RESULTS.md §10) and unpack it into runs/ first.
+# benchmarks/results/gpu_table2_run/runs-gpu-table2.tgz (RESULTS.md §10): a call that finds no runs/gpu-table2
+# (a fresh machine or checkout) unpacks it first and resumes from its checkpoints.
 set -u
 train_budget=${TRAIN_BUDGET_S:-380}
 impl=${IMPL:-jax}
@@ -33,7 +36,7 @@ job="bash benchmarks/gpu_train_job.sh"
 test50() { echo "--variants 50 --adapt-steps 5 --report-steps 0 1 5 --no-baseline --impl $impl --seed $1"; }
 reach="--task-set ML1:reach-v3 --preset large --iterations 45 --checkpoint-every 5 --impl $impl"
 wide="--imports examples.wide_goals ${reach/ML1:reach-v3/ML1W:reach-v3}"  # ML1's test goals, 1 000 training goals
-scale="--meta-batch-size ${TASKS_PER_FAMILY:-2} --episodes-per-task 10 --horizon 500 --checkpoint-every 5 --impl warp --mixed-step union"
+scale="--meta-batch-size ${TASKS_PER_FAMILY:-10} --episodes-per-task 10 --horizon 500 --checkpoint-every 5 --impl warp --mixed-step union"
 push="--task-set ML1:push-v3 --meta-batch-size 20 --episodes-per-task 10 --iterations 80 --checkpoint-every 5 --impl $impl"
 case "${SET:-$impl}" in
   table2) root=gpu-table2 runs=(
@@ -67,6 +70,10 @@ if [ -n "${ONLY:-}" ]; then  # ONLY="reach-mb20-e40 ...": just these runs (their
   for r in "${runs[@]}"; do for name in $ONLY; do [[ "$r" == *" runs/$root/$name "* ]] && chosen+=("$r"); done; done
   [ ${#chosen[@]} -gt 0 ] || { echo "ONLY=$ONLY names none of the runs" >&2; exit 2; }
   runs=("${chosen[@]}")
+fi
+landed="benchmarks/results/gpu_table2_run/runs-$root.tgz"  # the committed state of the table2 runs (RESULTS.md §10)
+if [ "$root" = gpu-table2 ] && [ ! -d "runs/$root" ] && [ -f "$landed" ]; then
+  mkdir -p runs && tar -xzf "$landed" -C runs && echo "resuming runs/$root from $landed"
 fi
 mkdir -p "runs/$root"
 JOBS=${JOBS:-${#runs[@]}} BUDGET_S=${BUDGET_S:-540} bash benchmarks/gpu_session.sh "${runs[@]}"
