@@ -73,18 +73,21 @@ def expert_success(env, name: str, variants: int, seed: int = 0) -> np.ndarray:
     """(variants,) bool: whether Meta-World's expert for `name` succeeded in each of `variants` sampled
     variants (goal observable, sampled with PRNGKey(seed), reset with PRNGKey(seed + 1)) of `env`, any
     env with `reset(key, task)` and `step(state, action)` for the family (its own `SawyerEnv`, a
-    `union.UnionEnv` holding it), within one episode of `EPISODE_LENGTH` steps."""
-    import metaworld.policies
-
+    `union.UnionEnv` holding it), within one episode of `EPISODE_LENGTH` steps (`run_expert`)."""
     import envs
 
-    if name not in SCRIPTED_POLICIES:
-        raise ValueError(f"{name!r} has no Meta-World scripted policy; families with one: {', '.join(SCRIPTED_POLICIES)}")
-    policy = getattr(metaworld.policies, SCRIPTED_POLICIES[name])()
+    policy_class(name)  # an unknown family fails before anything compiles
     tasks = envs.sample_tasks(jax.random.PRNGKey(seed), name, variants, goal_observable=True)
     state = jax.jit(jax.vmap(env.reset))(jax.random.split(jax.random.PRNGKey(seed + 1), variants), tasks)
-    step = jax.jit(jax.vmap(env.step))
-    succeeded = np.zeros(variants, bool)
+    return run_expert(name, state, jax.jit(jax.vmap(env.step)))
+
+
+def run_expert(name: str, state, step) -> np.ndarray:
+    """(B,) bool: whether Meta-World's expert for `name`, acting from B reset envs' `state` through the
+    batched `step(state, actions (B, 4)) -> state`, set each env's success flag within `EPISODE_LENGTH`
+    steps (stops early once every env has)."""
+    policy = policy_class(name)()
+    succeeded = np.zeros(np.shape(state.reward), bool)
     for _ in range(EPISODE_LENGTH):
         actions = np.stack([policy.get_action(o) for o in np.asarray(state.obs, np.float64)])
         state = step(state, jnp.asarray(actions, jnp.float32))
@@ -92,3 +95,12 @@ def expert_success(env, name: str, variants: int, seed: int = 0) -> np.ndarray:
         if succeeded.all():
             break
     return succeeded
+
+
+def policy_class(name: str) -> type:
+    """Meta-World's scripted-policy class for family `name` (`SCRIPTED_POLICIES`)."""
+    if name not in SCRIPTED_POLICIES:
+        raise ValueError(f"{name!r} has no Meta-World scripted policy; families with one: {', '.join(SCRIPTED_POLICIES)}")
+    import metaworld.policies
+
+    return getattr(metaworld.policies, SCRIPTED_POLICIES[name])

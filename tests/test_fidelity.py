@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 import envs
-from envs import registry, task_sets
+from envs import experts, registry, task_sets
 from envs.core import sanitize_action
 from envs.experts import SCRIPTED_POLICIES as POLICIES
 from examples import battery_removal  # noqa: F401  (registers a family without Meta-World data)
@@ -161,20 +161,11 @@ def test_hand_follows_recorded_metaworld_trajectory():
 @pytest.mark.parametrize("name", stepping_params(envs.task_names()))
 def test_scripted_policy_succeeds_on_90_percent_of_20_tasks(get_family_env, name):
     """Meta-World's expert (goal observable) on 20 sampled variants; real Meta-World: see scripted_success.json."""
-    import metaworld.policies
-
     if name not in POLICIES:
         pytest.skip(f"{name}: no Meta-World scripted policy")
-    policy = getattr(metaworld.policies, POLICIES[name])()
     fam = get_family_env(name)
     state = fam.reset(jax.random.PRNGKey(1), envs.sample_tasks(jax.random.PRNGKey(0), name, BATCH, goal_observable=True))
-    succeeded = np.zeros(BATCH, bool)
-    for _ in range(envs.EPISODE_LENGTH):
-        actions = np.stack([policy.get_action(o) for o in np.asarray(state.obs, np.float64)])
-        state = fam.step(state, jnp.asarray(actions, jnp.float32))
-        succeeded |= np.asarray(state.info["success"]) > 0
-        if succeeded.all():
-            break
+    succeeded = experts.run_expert(name, state, fam.step)
     real = json.loads((DATA / "scripted_success.json").read_text())
     assert succeeded.mean() >= 0.9, f"{name}: {succeeded.mean():.0%} (real Meta-World: {real['tasks'][name]['success_rate']:.0%})"
 

@@ -82,15 +82,20 @@ def rollout(env, tasks, actions):
 
 
 @functools.lru_cache(maxsize=None)
-def rollouts(name: str):
-    """{impl: (reset State, outputs)} of `name`'s plan under both impls, with the same tasks and actions."""
+def rollout_inputs(name: str):
+    """(tasks, actions) of `name`'s plan: its 3 envs' tasks and the open-loop actions both impls step."""
     plan = ROLLOUTS[name]
     rand = np.asarray(plan["rand"], np.float32)
     tasks = envs.make_tasks(name, rand, goal_observable=True)
     jax_env = envs.make(name, "jax")
     reset_obs = np.asarray(jax.jit(jax.vmap(jax_env.reset))(jax.random.split(jax.random.PRNGKey(0), len(rand)), tasks).obs)
-    actions = open_loop_actions(name, reset_obs, rand, plan["steps"], plan.get("move_steps", plan["steps"] * 2 // 3))
-    return {impl: rollout(envs.make(name, impl), tasks, actions) for impl in impls.IMPLS}
+    return tasks, open_loop_actions(name, reset_obs, rand, plan["steps"], plan.get("move_steps", plan["steps"] * 2 // 3))
+
+
+@functools.lru_cache(maxsize=None)
+def rollouts(name: str):
+    """{impl: (reset State, outputs)} of `name`'s plan under both impls, with the same tasks and actions."""
+    return {impl: rollout(envs.make(name, impl), *rollout_inputs(name)) for impl in impls.IMPLS}
 
 
 # ----------------------------------------------------------------------------- errors (no warp needed)
@@ -218,15 +223,10 @@ def test_the_fused_step_equals_the_substeps_bit_for_bit(name, monkeypatch):
     and observation of the contact-making rollout is equal (drawer-close-v3: fixtures moved per env)."""
     from envs import warp_physics
 
-    plan = ROLLOUTS[name]
-    rand = np.asarray(plan["rand"], np.float32)
-    tasks = envs.make_tasks(name, rand, goal_observable=True)
-    reset_obs = np.asarray(rollouts(name)["jax"][0].obs)
-    actions = open_loop_actions(name, reset_obs, rand, plan["steps"], plan.get("move_steps", plan["steps"] * 2 // 3))
     monkeypatch.setenv(warp_physics.STEP_CALLS_VAR, "fused")
     env = registry.family_class(name)("warp")  # envs.make's cached env was built with the default
     assert env._warp.step_calls == "fused"
-    for substeps, one_call in zip(rollouts(name)["warp"][1], rollout(env, tasks, actions)[1]):
+    for substeps, one_call in zip(rollouts(name)["warp"][1], rollout(env, *rollout_inputs(name))[1]):
         np.testing.assert_array_equal(substeps, one_call)
 
 
