@@ -18,13 +18,15 @@
 # MuJoCo Warp (`impl="warp"`) needs warp-lang, whose 149 MB wheel exceeds what one device call
 # carries (64 MiB). Split it here, carry one part per call while the machine stays warm (30 s after
 # each call), and the measuring call reassembles and installs it (RESULTS.md §4):
-#   bash benchmarks/gpu_session.sh --split-warp /path/to/warp_lang-1.19.0-py3-none-manylinux_2_28_x86_64.whl
-#       -> .whl/warp/part-00 .. part-03 (<= 40 MB each), .whl/warp/SHA256SUMS (the wheel's sha256) and
-#          .whl/warp/PARTS (the parts' names)
+#   bash benchmarks/gpu_session.sh --split-warp /path/to/warp_lang-1.19.0-py3-none-manylinux_2_28_x86_64.whl [PART_BYTES]
+#       -> .whl/warp/part-00 .. part-NN, .whl/warp/SHA256SUMS (the wheel's sha256) and .whl/warp/PARTS (the
+#          parts' names). PART_BYTES defaults to what fits one call beside the working tree that travels
+#          (64 MB less the tracked and untracked-not-ignored files, less a 2 MB margin; at most 40 MB):
+#          34 MB, five parts, with the 27.6 MB tree of 2026-12-25. Split again when the tree has grown.
 #   run(command="OUT=$OUT bash benchmarks/gpu_session.sh '<cmd>' ...", carry=[".whl/gpu312"])
 #   run(command="bash benchmarks/gpu_session.sh --stage-warp", carry=[".whl/warp/part-00", ".whl/warp/SHA256SUMS", ".whl/warp/PARTS"])
-#   ... the same for part-01 and part-02 ...
-#   run(command="OUT=$OUT bash benchmarks/gpu_session.sh '<cmd>' ...", carry=[".whl/warp/part-03", ".whl/warp/SHA256SUMS", ".whl/warp/PARTS"])
+#   ... the same for the other parts but the last ...
+#   run(command="OUT=$OUT bash benchmarks/gpu_session.sh '<cmd>' ...", carry=[".whl/warp/part-NN", ".whl/warp/SHA256SUMS", ".whl/warp/PARTS"])
 # Compile caches across machines (RESULTS.md §4): a fresh machine spends minutes compiling (the PAPER run's
 # XLA compile 78 s and a first iteration of 109 s in which Warp builds its CUDA kernels). CACHES_OUT=1 packs
 # the trainer's persistent XLA cache ($HOME/.cache/mjx_maml/jax) and Warp's kernel cache ($HOME/.cache/warp)
@@ -34,14 +36,26 @@
 # Every call stages the parts it carries under /tmp/warp_parts (--stage-warp: and does nothing else),
 # so the calls that stage parts can run commands too (the parts in any order); the call that brings
 # the last part PARTS names reassembles and installs the wheel (a wrong sha256 is an error naming the
-# staged parts). The working tree travels with every call (20.6 MB tracked on 2026-12-15): no part fits
-# one call's 64 MiB beside .whl/gpu312 (18 MB; the last part is 29 MB), so the wheels go first, alone.
+# staged parts). The working tree travels with every call (26.7 MB on 2026-12-25): no part fits one
+# call's 64 MiB beside .whl/gpu312 (26 MB), so the wheels go first, alone.
 set -u
-WARP_PART_BYTES=40000000
+CALL_MAX_BYTES=64000000   # what one device call carries, the working tree and the carried paths (64 MiB by
+                          # the tool's README; a 26.7 MB tree and a 40 MB part were refused, so counted in MB)
+CALL_MARGIN_BYTES=2000000 # room for the tree to grow between the split and the calls
+WARP_PART_MAX_BYTES=40000000
+tree_bytes() {  # the working tree that travels with a call: tracked and untracked-not-ignored files
+  git ls-files -z --cached --others --exclude-standard | xargs -0 stat -c %s 2>/dev/null | awk '{n += $1} END {print n + 0}'
+}
 if [ "${1:-}" = --split-warp ]; then
-  wheel=${2:?usage: --split-warp WHEEL}
+  wheel=${2:?usage: --split-warp WHEEL [PART_BYTES]}
+  part_bytes=${3:-$((CALL_MAX_BYTES - $(tree_bytes) - CALL_MARGIN_BYTES))}
+  if ! [[ "$part_bytes" =~ ^[0-9]+$ ]] || [ "$part_bytes" -lt 1000000 ]; then
+    echo "--split-warp: PART_BYTES must be a whole number of bytes, at least 1000000; got '$part_bytes' (the tree that travels is $(tree_bytes) bytes of the $CALL_MAX_BYTES a call carries)" >&2
+    exit 2
+  fi
+  [ "$part_bytes" -gt "$WARP_PART_MAX_BYTES" ] && part_bytes=$WARP_PART_MAX_BYTES
   mkdir -p .whl/warp && rm -f .whl/warp/part-* || exit 1
-  split -b "$WARP_PART_BYTES" -d -a 2 "$wheel" .whl/warp/part- || exit 1
+  split -b "$part_bytes" -d -a 2 "$wheel" .whl/warp/part- || exit 1
   (cd "$(dirname "$wheel")" && sha256sum "$(basename "$wheel")") >.whl/warp/SHA256SUMS || exit 1
   (cd .whl/warp && ls part-*) >.whl/warp/PARTS || exit 1
   ls -l .whl/warp && exit 0

@@ -3,8 +3,10 @@
 #   bash benchmarks/gpu_train_job.sh RUN_DIR TRAIN_BUDGET_S "EVALUATE_OPTIONS" TRAIN_OPTIONS...
 # Trains RUN_DIR for at most TRAIN_BUDGET_S seconds (`--time-budget`; `--resume` where RUN_DIR already
 # holds a run), and once training is done runs `python -m mjx_maml.evaluate --run-dir RUN_DIR
-# EVALUATE_OPTIONS` (outputs in RUN_DIR/eval); a run whose eval/eval.json exists is skipped. Call it
-# again in the next device call with the same arguments (and RUN_DIR carried back) to go on. The output of every call is
+# EVALUATE_OPTIONS` (outputs in RUN_DIR/eval). A run whose eval/eval.json already scores its newest
+# checkpoint is not evaluated again; one that scores an older checkpoint (the run trained on since,
+# with a larger --iterations) is kept as eval-it<ITERATION> and the newest checkpoint evaluated.
+# Call it again in the next device call with the same arguments (and RUN_DIR carried back) to go on. The output of every call is
 # appended to RUN_DIR/job.log. One command of gpu_session.sh each, e.g. (JOBS=4: four runs side by side):
 #   OUT=$OUT JOBS=4 BUDGET_S=520 bash benchmarks/gpu_session.sh \
 #     "bash benchmarks/gpu_train_job.sh runs/gpu/reach 380 '--variants 50 --adapt-steps 5 --report-steps 0 1 5 --no-baseline' --task-set ML1:reach-v3 --preset large" ...
@@ -12,7 +14,6 @@ set -u
 if [ $# -lt 3 ]; then echo "usage: $0 RUN_DIR TRAIN_BUDGET_S \"EVALUATE_OPTIONS\" TRAIN_OPTIONS..." >&2; exit 2; fi
 run=$1 budget=$2 evaluate_options=$3
 shift 3
-if [ -f "$run/eval/eval.json" ]; then echo "$run: trained and evaluated already ($run/eval/eval.json)"; exit 0; fi
 mkdir -p "$run"
 resume=
 [ -f "$run/config.json" ] && resume=--resume
@@ -21,10 +22,15 @@ log=$(mktemp)
 python3 -m mjx_maml.train --out-dir "$run" --time-budget "$budget" $resume "$@" 2>&1 | tee "$log"
 status=$?
 cat "$log" >>"$run/job.log"
-done_line=$(grep -c '^done:' "$log")
+trained=$(grep -c '^done:\|^nothing to do:' "$log")
 rm -f "$log"
 [ "$status" = 0 ] || exit "$status"
-if [ "$done_line" -gt 0 ]; then
-  # shellcheck disable=SC2086  # the options are one quoted word of several
-  python3 -m mjx_maml.evaluate --run-dir "$run" $evaluate_options 2>&1 | tee -a "$run/job.log"
+[ "$trained" -gt 0 ] || exit 0  # stopped at the time budget: the next call resumes
+newest=$(ls "$run/checkpoints" | grep -x '[0-9]*' | sort -n | tail -1)
+if [ -f "$run/eval/eval.json" ]; then
+  scored=$(python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["run"]["iteration"])' "$run/eval/eval.json") || exit 1
+  if [ "$scored" = "$newest" ]; then echo "$run: checkpoint $newest evaluated already ($run/eval/eval.json)"; exit 0; fi
+  mv "$run/eval" "$run/eval-it$scored" && echo "$run: kept the evaluation of checkpoint $scored as $run/eval-it$scored"
 fi
+# shellcheck disable=SC2086  # the options are one quoted word of several
+python3 -m mjx_maml.evaluate --run-dir "$run" $evaluate_options 2>&1 | tee -a "$run/job.log"

@@ -6,7 +6,8 @@
 #   OUT=$OUT bash benchmarks/maml_gpu_runs.sh
 # with `runs/gpu` carried (what the last call handed back, unpacked from $OUT/runs-gpu.tgz with
 # `tar -xzf ... -C runs`; absent the first time); the call ends by packing runs/gpu into $OUT again.
-# Call it until every run holds eval/eval.json. TRAIN_BUDGET_S (default 380) is each run's training
+# Call it until every run holds eval/eval.json (a later call with a larger ITERATIONS trains on and
+# evaluates again, keeping the earlier evaluation as eval-it<ITERATION>, gpu_train_job.sh). TRAIN_BUDGET_S (default 380) is each run's training
 # time per call, BUDGET_S (default 540) the call's (gpu_session.sh); the rest is for meta-testing.
 # CACHES_OUT=1 (gpu_session.sh) also hands back the XLA and Warp kernel caches for a fresh machine's first call.
 # ONLY="NAME ..." runs just those (names of their run directories), all side by side (JOBS to limit).
