@@ -4,7 +4,8 @@ Writes, under --out-dir: `config.json`, `metrics.jsonl` (one JSON line per meta-
 TensorBoard events in `tb/`, and orbax checkpoints in `checkpoints/` every --checkpoint-every
 iterations and at the end. `--resume` restores the newest checkpoint, truncates metrics.jsonl to
 its iteration and continues; with the same config the metrics match an uninterrupted run exactly
-(keys under `time/` are host wall-clock measurements and naturally differ).
+(keys under `time/` are host wall-clock measurements and naturally differ). A resume without --preset
+takes every option it is not given from the saved config.json, except this call's own (`PER_CALL_FIELDS`).
 
 Failure modes (messages on stderr as `mjx_maml.train: error: ...`; exit codes in `mjx_maml.cli`):
 
@@ -91,7 +92,9 @@ class TrainConfig:
         continues (for long runs in capped calls, e.g. 10-minute GPU-machine calls). Counted
         from the start of training (compile included); at least one iteration runs per call.
       out_dir: run directory.
-      resume: continue from the newest checkpoint in out_dir.
+      resume: continue from the newest checkpoint in out_dir; without --preset, every option not
+        given is the saved run's (its config.json), except the per-call ones (out_dir, time_budget,
+        devices, cpu_devices and the multi-process settings).
       devices: devices the meta-batch is split over (0: every device JAX sees, on every host).
       cpu_devices: host CPU devices to create (`--xla_force_host_platform_device_count`, set before
         JAX starts; unused where JAX finds a GPU). 0 (default): the largest divisor of
@@ -509,16 +512,61 @@ def preset_config(name: str) -> TrainConfig:
     return dataclasses.replace(base, maml=dataclasses.replace(base.maml, **PRESETS[name][1]))
 
 
-def parse_args(argv: list[str]) -> TrainConfig:
-    """The TrainConfig of a command line: `--preset NAME` (anywhere) picks the algorithm settings,
-    every other option overrides single fields of it.
+# What a --resume takes from the command line alone, never from the saved run: where and on what this
+# call runs, and its own time budget. Every other option a resume is not given is the saved run's.
+PER_CALL_FIELDS = ("out_dir", "resume", "time_budget", "devices", "cpu_devices", "coordinator_address",
+                   "num_processes", "process_id")
+
+
+def saved_config(config: TrainConfig) -> TrainConfig:
+    """The defaults of a --resume: the run saved in `config.out_dir` (its config.json) with this call's
+    `PER_CALL_FIELDS`; `config` itself where there is no saved run (check_run_dir then names what is
+    missing). Saved fields this code no longer has are left out (check_resumable names them).
 
     Raises:
-      ValueError: an unknown preset or an invalid value; SystemExit: for --help and unknown options.
+      ValueError: a config.json that is not a training run's, naming the file.
     """
-    preset, argv = split_preset(argv)
-    return tyro.cli(TrainConfig, args=argv, default=preset_config(preset), prog="python -m mjx_maml.train",
-                    description=DESCRIPTION, config=(tyro.conf.OmitArgPrefixes,))
+    path = config.out_dir / "config.json"
+    if not path.is_file():
+        return config
+
+    def value_of(default: Any, saved: Any) -> Any:
+        if dataclasses.is_dataclass(default):
+            names = {f.name for f in dataclasses.fields(default)}
+            return dataclasses.replace(default, **{k: value_of(getattr(default, k), v)
+                                                   for k, v in saved.items() if k in names})
+        return tuple(saved) if isinstance(saved, list) else saved
+
+    try:
+        saved = json.loads(path.read_text())
+        names = {f.name for f in dataclasses.fields(TrainConfig)} - set(PER_CALL_FIELDS)
+        return dataclasses.replace(config, **{k: value_of(getattr(config, k), v)
+                                              for k, v in saved.items() if k in names})
+    except (json.JSONDecodeError, AttributeError, TypeError) as err:
+        raise ValueError(f"--resume: {path} is not a training run's config.json: {err!r}") from err
+
+
+def parse_args(argv: list[str]) -> TrainConfig:
+    """The TrainConfig of a command line: `--preset NAME` (anywhere) picks the algorithm settings,
+    every other option overrides single fields of it. With --resume and no --preset, every option not
+    given is the saved run's (its config.json) but those of `PER_CALL_FIELDS`, so `--out-dir DIR
+    --resume [--iterations N]` continues a run as it was started; with a --preset, the command line
+    is taken as given (check_resumable then names what differs from the saved run).
+
+    Raises:
+      ValueError: an unknown preset, an invalid value or an unreadable saved config; SystemExit: for
+        --help and unknown options.
+    """
+    preset, rest = split_preset(argv)
+
+    def parse(default: TrainConfig) -> TrainConfig:
+        return tyro.cli(TrainConfig, args=rest, default=default, prog="python -m mjx_maml.train",
+                        description=DESCRIPTION, config=(tyro.conf.OmitArgPrefixes,))
+
+    config = parse(preset_config(preset))
+    if not config.resume or len(rest) < len(argv):  # a fresh run, or a resume that names its preset
+        return config
+    return parse(saved_config(config))
 
 
 def main(argv: list[str] | None = None) -> None:

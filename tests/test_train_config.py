@@ -177,6 +177,39 @@ def test_presets_pick_the_algorithm_settings_and_later_options_override_them():
         split_preset(["--preset"])
 
 
+def test_a_resume_takes_every_option_it_is_not_given_from_the_saved_run(tmp_path):
+    """`--out-dir DIR --resume` continues the run as it was started (its config.json): the task set,
+    sizes, preset settings and iterations are the saved run's, options given override single ones,
+    and the per-call settings (time budget, devices) are this call's alone. A resume that names a
+    --preset is taken as given."""
+    from mjx_maml.train import check_resumable, config_json, parse_args, preset_config
+
+    started = parse_args(["--task-set", "PAPER", "--preset", "paper", "--meta-batch-size", "4", "--horizon", "30",
+                          "--iterations", "50", "--time-budget", "300", "--cpu-devices", "2", "--impl", "jax",
+                          "--out-dir", str(tmp_path)])
+    (tmp_path / "config.json").write_text(json.dumps(config_json(started)))
+    resumed = parse_args(["--out-dir", str(tmp_path), "--resume"])
+    assert resumed == dataclasses.replace(started, resume=True, time_budget=0.0, cpu_devices=0)
+    check_resumable(json.loads((tmp_path / "config.json").read_text()), resumed)  # nothing differs
+    more = parse_args(["--resume", "--iterations", "80", "--time-budget", "60", f"--out-dir={tmp_path}"])
+    assert (more.iterations, more.time_budget, more.maml) == (80, 60.0, started.maml)
+    # an option given beside --resume still overrides, and check_resumable names it if it changes numbers
+    changed = parse_args(["--out-dir", str(tmp_path), "--resume", "--inner-lr", "0.5"])
+    assert changed.maml == dataclasses.replace(started.maml, inner_lr=0.5)
+    with pytest.raises(ValueError, match=r"maml\.inner_lr: saved 0\.01, now 0\.5$"):
+        check_resumable(json.loads((tmp_path / "config.json").read_text()), changed)
+    # a resume that names a preset is taken as given: the old rule, every numbers-changing option repeated
+    named = parse_args(["--out-dir", str(tmp_path), "--resume", "--preset", "paper"])
+    assert named == dataclasses.replace(preset_config("paper"), out_dir=tmp_path, resume=True)
+    with pytest.raises(ValueError, match=r"task_set: saved 'PAPER', now 'ML1:reach-v3'"):
+        check_resumable(json.loads((tmp_path / "config.json").read_text()), named)
+    # no saved run: the command line as given (check_run_dir then names the missing config.json)
+    assert parse_args(["--out-dir", str(tmp_path / "none"), "--resume"]).task_set == TrainConfig().task_set
+    (tmp_path / "config.json").write_text("{not json")
+    with pytest.raises(ValueError, match=r"--resume: .*config\.json is not a training run's config\.json"):
+        parse_args(["--out-dir", str(tmp_path), "--resume"])
+
+
 def test_the_ablations_all_arm_is_the_default_config():
     """benchmarks/maml_ablation.py's "all" arm (every change on top of --preset paper, at the default
     run size) trains exactly what `python -m mjx_maml.train` trains."""

@@ -78,15 +78,18 @@ def test_cli_rejects_bad_values_with_a_message():
 
 def test_time_budget_stops_with_a_checkpoint_and_resume_continues_exactly(tmp_path):
     """--time-budget (here far below one iteration) stops after one iteration per call, saves a
-    checkpoint there although --checkpoint-every is 5, and --resume calls reproduce the uninterrupted run."""
+    checkpoint there although --checkpoint-every is 5, and --resume calls reproduce the uninterrupted run:
+    the second repeats the command, the third names only the run dir and its budget (the rest is the
+    saved run's)."""
     env = env_vars(tmp_path / "jax_cache")
     reference = tmp_path / "reference"
     short = ["--iterations", "3"]
     subprocess.run(train_cmd(reference, *short), env=env, cwd=REPO, check=True, capture_output=True, timeout=120)
     budgeted = tmp_path / "budgeted"
-    for call, extra in enumerate([(), ("--resume",), ("--resume",)], start=1):
-        run = subprocess.run(train_cmd(budgeted, *short, "--time-budget", "1e-6", *extra), env=env, cwd=REPO,
-                             capture_output=True, text=True, timeout=120)
+    alone = [sys.executable, "-m", "mjx_maml.train", "--out-dir", str(budgeted), "--resume", "--time-budget", "1e-6"]
+    for call, cmd in enumerate([train_cmd(budgeted, *short, "--time-budget", "1e-6"),
+                                train_cmd(budgeted, *short, "--time-budget", "1e-6", "--resume"), alone], start=1):
+        run = subprocess.run(cmd, env=env, cwd=REPO, capture_output=True, text=True, timeout=120)
         assert run.returncode == 0, run.stderr[-2000:]
         assert len(deterministic(budgeted / "metrics.jsonl")) == call
         assert finalized_steps(budgeted / "checkpoints")[-1] == call
