@@ -7,7 +7,9 @@ baselines cheap), (2) rolls out E FRESH stochastic episodes per task with them, 
 on that data and (4) applies one update; after the last update it evaluates once more if U is
 requested. Each update therefore sees only data of the params it improves, as in training's
 `adapt_steps > 1`. The update rule is a parameter: the learner's inner step (`Adapter.update`) or a
-from-scratch PPO step with Adam (`mjx_maml.baseline`).
+from-scratch PPO step with Adam (`mjx_maml.baseline`). `curve_steps` is that scan over any run of
+consecutive counts from a given (params, opt_state), so a long curve can go in chunks of one compiled
+length (the evaluation's resumable PPO baseline); `curve_of` assembles their outputs.
 
 One deterministic episode per task and step suffices: the resets of Meta-World's envs (and of the test
 point mass) are deterministic given the task, so further mean-action episodes would repeat it.
@@ -127,6 +129,82 @@ def adapt(
     return params
 
 
+def check_eval_steps(n_updates: int, eval_steps: tuple[int, ...] | None) -> tuple[int, ...]:
+    """`eval_steps` sorted without repeats (None: every count 0..U).
+
+    Raises:
+      ValueError: if an eval step is outside [0, U].
+    """
+    eval_steps = tuple(range(n_updates + 1)) if eval_steps is None else tuple(sorted(set(eval_steps)))
+    if any(not 0 <= k <= n_updates for k in eval_steps):
+        raise ValueError(f"eval_steps {eval_steps} must lie in [0, {n_updates}] (the number of updates)")
+    return eval_steps
+
+
+def curve_steps(
+    env: BatchEnv,
+    eval_env: BatchEnv,
+    apply_fn: Callable,
+    update: Update,
+    advantage_fn: AdvantageFn,
+    carry: tuple[Any, Any],
+    tasks: Any,
+    keys: jax.Array,
+    counts: jax.Array,
+    n_updates: int,
+    horizon: int,
+    eval_steps: tuple[int, ...],
+    eval_horizon: int = 0,
+) -> tuple[tuple[Any, Any], tuple[jax.Array, ...], tuple[jax.Array, jax.Array]]:
+    """Steps `counts` of `update_curve`'s scan from `carry` = (params, opt_state): at count c the
+    deterministic episode if c is in `eval_steps` (zeros otherwise), then update c + 1 on key c if
+    c < U. A count past U does nothing, so a run of U + 1 steps can go in chunks of one length.
+
+    Args:
+      counts: (C,) int32 update counts, consecutive; keys: (C,) their PRNGKeys (`update_keys` rows).
+      the rest: as `update_curve`.
+
+    Returns:
+      (the carry after the last count, the (C, N) deterministic-episode stats of each count as
+      `Curve`'s eval fields, the (C, N) (data return, data success) of each count's update).
+    """
+    n_tasks = jax.tree.leaves(carry[0])[0].shape[0]
+    episodes = env.batch_size // n_tasks
+    env_tasks = layout.repeat_episodes(tasks, episodes)
+    eval_keys = jax.random.split(jax.random.PRNGKey(0), n_tasks)  # unused by mean actions; reset key only
+
+    def evaluate(p):
+        return deterministic_summary(rollout(eval_env, apply_fn, p, tasks, eval_keys, eval_horizon or horizon,
+                                             deterministic=True))
+
+    def skip_eval(p):
+        return jax.tree.map(lambda x: jnp.zeros(x.shape, x.dtype), jax.eval_shape(evaluate, p))
+
+    def improve(p, o, key):
+        """One fresh-data update, and the stats of its data."""
+        p, o, traj = fresh_update(env, apply_fn, update, advantage_fn, p, o, env_tasks, key, horizon)
+        return p, o, (traj.reward.sum(-1).mean(-1), traj.success.max(-1).mean(-1))
+
+    def skip_update(p, o, key):
+        return p, o, (jnp.zeros(n_tasks), jnp.zeros(n_tasks))
+
+    def step(carry, inputs):
+        (p, o), (key, do_eval, do_update) = carry, inputs
+        measured = jax.lax.cond(do_eval, evaluate, skip_eval, p)
+        p, o, data = jax.lax.cond(do_update, improve, skip_update, p, o, key)
+        return (p, o), (measured, data)
+
+    do_eval, do_update = jnp.isin(counts, jnp.asarray(eval_steps, jnp.int32)), counts < n_updates
+    carry, (measured, data) = jax.lax.scan(step, carry, (keys, do_eval, do_update))
+    return carry, measured, data
+
+
+def curve_of(eval_steps: tuple[int, ...], n_updates: int, measured: tuple, data: tuple) -> Curve:
+    """The Curve of `curve_steps`' outputs over counts 0..U (and any past U), in order."""
+    rows = jnp.asarray(eval_steps, jnp.int32)
+    return Curve(eval_steps, *(m[rows] for m in measured), *(d[:n_updates] for d in data))
+
+
 def update_curve(
     env: BatchEnv,
     eval_env: BatchEnv,
@@ -166,40 +244,9 @@ def update_curve(
     Raises:
       ValueError: if an eval step is outside [0, U].
     """
-    eval_steps = tuple(range(n_updates + 1)) if eval_steps is None else tuple(sorted(set(eval_steps)))
-    if any(not 0 <= k <= n_updates for k in eval_steps):
-        raise ValueError(f"eval_steps {eval_steps} must lie in [0, {n_updates}] (the number of updates)")
-    n_tasks = jax.tree.leaves(params)[0].shape[0]
-    episodes = env.batch_size // n_tasks
-    env_tasks = layout.repeat_episodes(tasks, episodes)
-    eval_keys = jax.random.split(jax.random.PRNGKey(0), n_tasks)  # unused by mean actions; reset key only
-
-    def evaluate(p):
-        return deterministic_summary(rollout(eval_env, apply_fn, p, tasks, eval_keys, eval_horizon or horizon,
-                                             deterministic=True))
-
-    def skip_eval(p):
-        return jax.tree.map(lambda x: jnp.zeros(x.shape, x.dtype), jax.eval_shape(evaluate, p))
-
-    def improve(p, o, key):
-        """One fresh-data update, and the stats of its data."""
-        p, o, traj = fresh_update(env, apply_fn, update, advantage_fn, p, o, env_tasks, key, horizon)
-        return p, o, (traj.reward.sum(-1).mean(-1), traj.success.max(-1).mean(-1))
-
-    def skip_update(p, o, key):
-        return p, o, (jnp.zeros(n_tasks), jnp.zeros(n_tasks))
-
-    def step(carry, inputs):
-        (p, o), (key, do_eval, do_update) = carry, inputs
-        measured = jax.lax.cond(do_eval, evaluate, skip_eval, p)
-        p, o, data = jax.lax.cond(do_update, improve, skip_update, p, o, key)
-        return (p, o), (measured, data)
-
+    eval_steps = check_eval_steps(n_updates, eval_steps)
     # U + 1 scan steps (the last only evaluates), so each env's rollout is compiled once.
-    counts = jnp.arange(n_updates + 1)
-    do_eval, do_update = jnp.isin(counts, jnp.asarray(eval_steps, jnp.int32)), counts < n_updates
-    keys = update_keys(rng, n_updates)
-    _, (measured, data) = jax.lax.scan(step, (params, opt_state), (keys, do_eval, do_update))
-    measured = tuple(m[jnp.asarray(eval_steps, jnp.int32)] for m in measured)
-    data = tuple(d[:n_updates] for d in data)
-    return Curve(eval_steps, *measured, data[0], data[1])
+    _, measured, data = curve_steps(env, eval_env, apply_fn, update, advantage_fn, (params, opt_state), tasks,
+                                    update_keys(rng, n_updates), jnp.arange(n_updates + 1), n_updates, horizon,
+                                    eval_steps, eval_horizon)
+    return curve_of(eval_steps, n_updates, measured, data)

@@ -32,6 +32,11 @@ class PPOConfig:
       variants: variants per family trained (the first ones of the evaluated set; 0: all of them).
         PPO's 500 sequential updates cost ~100x MAML's adaptation, so on a CPU fewer variants keep
         the baseline affordable (its intervals widen accordingly).
+      chunk: updates per compiled call (0: all U in one call). With C > 0 the baseline saves its
+        state after every C updates (`ppo_progress.npz` in the output dir), so an evaluation under
+        --time-budget stops between chunks and `--resume` continues it bit for bit: 500 updates of
+        paper-scale episodes outlast one 10-minute GPU call. Chunked and unchunked runs may differ
+        in the last float bits (XLA compiles the two scans apart).
     """
 
     steps: tuple[int, ...] = (5, 500)
@@ -40,6 +45,7 @@ class PPOConfig:
     epochs: int = 3
     clip: float = 0.1
     variants: int = 0
+    chunk: int = 0
 
     def __post_init__(self):
         check_finite_fields(self, "ppo.")
@@ -55,6 +61,8 @@ class PPOConfig:
             raise ValueError(f"ppo.clip must be in (0, 1); got {self.clip!r}")
         if not isinstance(self.variants, int) or self.variants < 0:
             raise ValueError(f"ppo.variants must be >= 0 (0: all); got {self.variants!r}")
+        if not isinstance(self.chunk, int) or self.chunk < 0:
+            raise ValueError(f"ppo.chunk must be an integer >= 0 (0: one call); got {self.chunk!r}")
 
     @property
     def n_updates(self) -> int:

@@ -20,7 +20,10 @@ The output directory and the run directory are checked before anything is comput
 fails at once with one line and exit code 2). Results are written as they are finished, each file
 atomically (`mjx_maml.outputs`): eval.json (with `"complete": false`) and table.md after the
 meta-learner's curve, then every file once the PPO baseline is done (`"complete": true`), so an
-interrupted evaluation keeps what it finished. Progress (loading, compiling and running each
+interrupted evaluation keeps what it finished. With `--ppo.chunk C` the baseline runs C updates
+per compiled call and saves its state after each (`ppo_progress.npz`), `--time-budget` stops the call
+between chunks and `--resume` continues it from there, keeping eval.json's meta-learner results
+(for capped GPU calls; bit for bit). Progress (loading, compiling and running each
 method, per-family results) goes to stderr; the table and a `done: ...` summary line to stdout.
 An unreadable newest checkpoint is refused, naming the newest readable one for `--checkpoint`.
 """
@@ -36,9 +39,9 @@ from typing import TYPE_CHECKING, Any, Callable, Literal
 
 import tyro
 
-from mjx_maml import cli, runs
+from mjx_maml import cli, runs, train
 from mjx_maml.baseline_config import OPTIMIZERS, PPOConfig
-from mjx_maml.outputs import atomic_write_text, prepare_output_dir
+from mjx_maml.outputs import atomic_path, atomic_write_text, prepare_output_dir
 from mjx_maml.protocol_config import PROTOCOL_SUMMARIES, MetaWorldSettings, VariantsSettings
 from mjx_maml.validation import check_finite_fields
 
@@ -104,6 +107,14 @@ class EvalConfig:
       inner_lr_scale: the meta-learner's adaptation steps at this multiple of the run's step sizes
         (its inner_lr, or its learned or CAVIA step sizes; SGD inner steps only): an ablation of
         the step's length at meta-test (1: the run's).
+      time_budget: wall-clock seconds for this call (0: none), counted from its start: the PPO
+        baseline, run in chunks (`ppo.chunk`), starts no chunk that would end past it, and the call
+        stops with eval.json holding the meta-learner's results (`"complete": false`) and the
+        baseline's progress saved; `--resume` continues (for 10-minute GPU-machine calls).
+      resume: continue the evaluation in the output dir that stopped at its time budget: its
+        eval.json's meta-learner results are kept (not recomputed) and the PPO baseline goes on
+        from its saved progress. The settings must be the same (each differing one is named);
+        an evaluation that is complete is left as it is.
       ppo: the baseline's settings.
       metaworld: settings of the "metaworld" protocol.
     """
@@ -126,11 +137,18 @@ class EvalConfig:
     inner_lr_scale: float = 1.0
     impl: Literal[cli.IMPL_CHOICES] = "auto"
     mixed_step: Literal[cli.MIXED_STEP_CHOICES] = "auto"
+    time_budget: float = 0.0
+    resume: bool = False
     ppo: PPOConfig = PPOConfig()
     metaworld: MetaWorldSettings = MetaWorldSettings()
 
     def __post_init__(self):
         check_finite_fields(self)
+        if self.time_budget < 0:
+            raise ValueError(f"time_budget must be >= 0 seconds (0: none); got {self.time_budget!r}")
+        if self.time_budget and not (self.baseline and not self.baseline_from and self.ppo.chunk):
+            raise ValueError(f"time_budget {self.time_budget:g} s needs --ppo.chunk N > 0 and a PPO baseline to "
+                             "train (no --no-baseline or --baseline-from): the meta-learner's curve is one call")
         if self.protocol not in PROTOCOL_SUMMARIES:
             raise ValueError(f"unknown protocol {self.protocol!r}; allowed: {', '.join(PROTOCOL_SUMMARIES)}")
         VariantsSettings(self.variants, self.adapt_steps, self.split)  # validates N and K
@@ -251,30 +269,100 @@ def maml_curve(run: Run, env, eval_env, plan: Plan, rng: jax.Array, eval_steps: 
     return run_jitted(f"{run.algorithm} curve", run_all, (theta, plan.tasks, rng), log)
 
 
+PPO_PROGRESS = "ppo_progress.npz"  # in the output dir: a chunked PPO baseline's state after its last chunk
+
+
+class PPOStopped(Exception):
+    """The chunked PPO baseline stopped at the time budget; its progress file holds `updates_done`."""
+
+    def __init__(self, updates_done: int, updates: int):
+        super().__init__(f"PPO baseline at update {updates_done} of {updates}")
+        self.updates_done, self.updates = updates_done, updates
+
+
 def ppo_curve(run: Run, ppo: PPOConfig, env, eval_env, plan: Plan, rng: jax.Array, eval_steps: tuple[int, ...],
-              log: Log = _quiet) -> Curve:
+              log: Log = _quiet, progress: Path | None = None, fingerprint: str = "",
+              deadline: float | None = None) -> Curve:
     """PPO from scratch on every task of `plan`: max(ppo.steps) updates from independent random inits
-    of the run's policy, evaluated after each count in `eval_steps`."""
+    of the run's policy, evaluated after each count in `eval_steps`.
+
+    With `ppo.chunk` = C > 0 the U + 1 scan steps run C per compiled call, the state after each call
+    saved to `progress` (with `fingerprint`, the evaluation's settings); a progress file of the same
+    fingerprint is continued from, so a stopped baseline resumes where it was, bit for bit. Before a
+    chunk that would end past `deadline` (time.perf_counter() seconds, from the last chunk's duration)
+    it raises PPOStopped; at least one chunk runs per call.
+    """
     import jax
+    import jax.numpy as jnp
+    import numpy as np
 
     from mjx_maml import baseline
-    from mjx_maml.adaptation import update_curve
+    from mjx_maml.adaptation import check_eval_steps, curve_of, curve_steps, update_curve, update_keys
 
     adapter = run.learner.adapter(run.state)
     optimizer = baseline.make_optimizer(ppo)
     update = baseline.make_ppo_update(adapter.policy, optimizer, ppo.epochs, ppo.clip)
-    n = jax.tree.leaves(plan.tasks)[0].shape[0]
+    n, n_updates = jax.tree.leaves(plan.tasks)[0].shape[0], ppo.n_updates
+    what = (f"{n} tasks, {n_updates} updates ({ppo.optimizer}, lr {ppo.lr}) of {plan.episodes} episodes x "
+            f"{plan.horizon} steps")
 
-    def run_all(tasks, rng):
+    def start(rng):
         init_rng, rollout_rng = jax.random.split(rng)
         params = baseline.init_params(adapter.policy, init_rng, n)
-        return update_curve(env, eval_env, adapter.policy.apply, update, adapter.advantage_fn, params,
-                            jax.vmap(optimizer.init)(params), tasks, rollout_rng, ppo.n_updates, plan.horizon, eval_steps,
-                            plan.test_horizon)
+        return (params, jax.vmap(optimizer.init)(params)), update_keys(rollout_rng, n_updates)
 
-    log(f"PPO baseline: compiling one call over {n} tasks, {ppo.n_updates} updates ({ppo.optimizer}, lr {ppo.lr}) "
-        f"of {plan.episodes} episodes x {plan.horizon} steps")
-    return run_jitted("PPO baseline", run_all, (plan.tasks, rng), log)
+    if not ppo.chunk:
+        def run_all(tasks, rng):
+            init_rng, rollout_rng = jax.random.split(rng)
+            params = baseline.init_params(adapter.policy, init_rng, n)
+            return update_curve(env, eval_env, adapter.policy.apply, update, adapter.advantage_fn, params,
+                                jax.vmap(optimizer.init)(params), tasks, rollout_rng, n_updates, plan.horizon,
+                                eval_steps, plan.test_horizon)
+
+        log(f"PPO baseline: compiling one call over {what}")
+        return run_jitted("PPO baseline", run_all, (plan.tasks, rng), log)
+
+    eval_steps = check_eval_steps(n_updates, eval_steps)
+    chunks = -(-(n_updates + 1) // ppo.chunk)
+    carry, keys = jax.jit(start)(rng)
+    keys = jnp.concatenate([keys, jnp.repeat(keys[-1:], chunks * ppo.chunk - len(keys), axis=0)])  # pads past U
+    treedef = jax.tree.structure(carry)
+    outputs, done = [], 0
+    if progress is not None and progress.exists():
+        with np.load(progress) as saved:
+            if str(saved["fingerprint"]) == fingerprint:
+                done = int(saved["chunks_done"])
+                carry = jax.tree.unflatten(treedef, [jnp.asarray(saved[f"carry_{i}"]) for i in range(treedef.num_leaves)])
+                outputs = [saved[f"out_{i}"] for i in range(int(saved["n_outputs"]))]
+                log(f"PPO baseline: resumed from {progress} at update {min(done * ppo.chunk, n_updates)} of {n_updates}")
+
+    def chunk(carry, tasks, keys, counts):
+        carry, measured, data = curve_steps(env, eval_env, adapter.policy.apply, update, adapter.advantage_fn, carry,
+                                            tasks, keys, counts, n_updates, plan.horizon, eval_steps, plan.test_horizon)
+        return carry, (*measured, *data)
+
+    log(f"PPO baseline: compiling chunks of {ppo.chunk} updates over {what}")
+    t0 = time.perf_counter()
+    counts = jnp.arange(ppo.chunk, dtype=jnp.int32)
+    compiled = jax.jit(chunk).lower(carry, plan.tasks, keys[:ppo.chunk], counts).compile()
+    log(f"PPO baseline: compiled in {time.perf_counter() - t0:.1f} s; running {chunks - done} of {chunks} chunks")
+    last = 0.0
+    for i in range(done, chunks):
+        if deadline is not None and i > done and time.perf_counter() + last > deadline:
+            raise PPOStopped(min(i * ppo.chunk, n_updates), n_updates)
+        t0 = time.perf_counter()
+        at = i * ppo.chunk
+        carry, out = compiled(carry, plan.tasks, keys[at:at + ppo.chunk], counts + at)
+        out = jax.device_get(out)
+        outputs = [np.asarray(o) for o in out] if not outputs else [np.concatenate([a, b]) for a, b in zip(outputs, out)]
+        if progress is not None:
+            leaves = {f"carry_{j}": np.asarray(x) for j, x in enumerate(jax.tree.leaves(jax.device_get(carry)))}
+            with atomic_path(progress) as tmp:
+                np.savez(tmp, fingerprint=fingerprint, chunks_done=i + 1, n_outputs=len(outputs), **leaves,
+                         **{f"out_{j}": o for j, o in enumerate(outputs)})
+        last = time.perf_counter() - t0
+    log("PPO baseline: ran every chunk")
+    return curve_of(eval_steps, n_updates, tuple(outputs[:-2]), tuple(outputs[-2:]))
 
 
 def method_results(curve: Curve, steps: list[int], families: tuple[str, ...], config: EvalConfig) -> dict:
@@ -320,7 +408,8 @@ def reused_baseline(path: Path, result: dict) -> dict:
     algorithm = result["run"]["algorithm"]
     run = {"algorithm": "maml", **run}  # eval.json files from before the algorithm registry
     # eval.json files from before PPOConfig's epochs and clip ran PPO with the run's
-    earlier_ppo = {"epochs": run.get(algorithm, {}).get("ppo_epochs"), "clip": run.get(algorithm, {}).get("clip"), **config["ppo"]}
+    earlier_ppo = {"epochs": run.get(algorithm, {}).get("ppo_epochs"), "clip": run.get(algorithm, {}).get("clip"),
+                   "chunk": 0, **config["ppo"]}  # and before PPOConfig.chunk (one call)
     earlier.setdefault("test_horizon", earlier.get("horizon"))  # eval.json files from before test_horizon
     diffs = [k for k in BASELINE_KEYS if earlier.get(k) != result[k]]
     diffs += [f"run.{k}" for k in ("task_set", "seed", "algorithm", algorithm) if run.get(k) != result["run"][k]]
@@ -331,6 +420,38 @@ def reused_baseline(path: Path, result: dict) -> dict:
     if diffs:
         raise ValueError(f"--baseline-from {path}: made with other settings ({', '.join(diffs)} differ)")
     return ppo
+
+
+# What may differ between an evaluation and its --resume: the call's own settings, and what it computes.
+PER_CALL_CONFIG = ("out_dir", "time_budget", "resume", "compile_cache")
+COMPUTED = ("complete", "wall_clock", "maml", "ppo", "ppo_progress", "ppo_reused_from")
+
+
+def settings_view(result: dict) -> dict:
+    """eval.json's settings: all but what it computed and the call's own config entries."""
+    view = {k: v for k, v in result.items() if k not in COMPUTED}
+    return {**view, "config": {k: v for k, v in result["config"].items() if k not in PER_CALL_CONFIG}}
+
+
+def resumed_result(out_dir: Path, result: dict) -> dict:
+    """The eval.json in `out_dir` that this evaluation (`result`, its settings) resumes.
+
+    Raises:
+      ValueError: no or an unreadable eval.json, or one made with other settings (each named).
+    """
+    path = out_dir / "eval.json"
+    try:
+        earlier = json.loads(path.read_text())
+        before = settings_view(earlier)
+    except (OSError, json.JSONDecodeError, KeyError, TypeError, AttributeError) as err:
+        raise ValueError(f"--resume: no evaluation to continue in {out_dir} ({path}: {err!r})") from err
+    now = settings_view(result)
+    flat_before, flat_now = train.flatten(before), train.flatten(now)
+    diffs = [f"{k}: saved {flat_before.get(k)!r}, now {flat_now.get(k)!r}"
+             for k in sorted(set(flat_before) | set(flat_now)) if flat_before.get(k) != flat_now.get(k)]
+    if diffs:
+        raise ValueError(f"--resume with settings that differ from the evaluation in {out_dir}: " + "; ".join(diffs))
+    return earlier
 
 
 def family_lines(label: str, section: dict, families: list[str]) -> list[str]:
@@ -400,15 +521,22 @@ def evaluate(config: EvalConfig, log: Log = _quiet) -> dict:
         "intervals": config.protocol_settings.intervals,
     }
     reused = reused_baseline(config.baseline_from, result) if config.baseline and config.baseline_from else None
+    earlier = resumed_result(out_dir, result) if config.resume else None
+    if earlier is not None and earlier["complete"]:
+        log(f"nothing to do: the evaluation in {out_dir} is complete")
+        return earlier
     timings = result["wall_clock"] = {}
-    t0 = time.perf_counter()
-    maml = maml_curve(run, env, eval_env, plan, maml_rng, tuple(config.steps), log, config.inner_lr_scale)
-    timings["maml_s"] = time.perf_counter() - t0
-    result["maml"] = method_results(maml, config.steps, families, config)
-    result["maml"]["per_variant"] = per_variant(maml, config.steps, plan)
-    result["maml"]["data"] = {
-        "return": np.asarray(maml.data_return).mean(-1).tolist(), "success": np.asarray(maml.data_success).mean(-1).tolist()
-    }
+    if earlier is not None:  # the meta-learner's results of the call that stopped
+        result["maml"], timings["maml_s"] = earlier["maml"], earlier["wall_clock"]["maml_s"]
+        log(f"resuming the evaluation in {out_dir}: the {run.algorithm} results of its eval.json are kept")
+    else:
+        t0 = time.perf_counter()
+        maml = maml_curve(run, env, eval_env, plan, maml_rng, tuple(config.steps), log, config.inner_lr_scale)
+        timings["maml_s"] = time.perf_counter() - t0
+        result["maml"] = method_results(maml, config.steps, families, config)
+        result["maml"]["per_variant"] = per_variant(maml, config.steps, plan)
+        result["maml"]["data"] = {"return": np.asarray(maml.data_return).mean(-1).tolist(),
+                                  "success": np.asarray(maml.data_success).mean(-1).tolist()}
     for line in family_lines(run.algorithm, result["maml"], result["families"]):
         log(line)
     if reused is not None:
@@ -421,9 +549,22 @@ def evaluate(config: EvalConfig, log: Log = _quiet) -> dict:
         t0 = time.perf_counter()
         ppo_plan = plan.first_variants(len(families), ppo_variants(config, plan))
         ppo_steps = [s for s in sorted(set(config.steps) | set(config.ppo.steps)) if s <= config.ppo.n_updates]
-        ppo = ppo_curve(run, config.ppo, task_set.make_env(families, ppo_plan.per_family * ppo_plan.episodes),
-                        task_set.make_env(families, ppo_plan.per_family), ppo_plan, ppo_rng, tuple(ppo_steps), log)
-        timings["ppo_s"] = time.perf_counter() - t0
+        progress = out_dir / PPO_PROGRESS
+        if earlier is None:
+            progress.unlink(missing_ok=True)  # a fresh evaluation's baseline starts from update 0
+        deadline = t_start + config.time_budget if config.time_budget else None
+        try:
+            ppo = ppo_curve(run, config.ppo, task_set.make_env(families, ppo_plan.per_family * ppo_plan.episodes),
+                            task_set.make_env(families, ppo_plan.per_family), ppo_plan, ppo_rng, tuple(ppo_steps), log,
+                            progress, json.dumps(settings_view(result), sort_keys=True), deadline)
+        except PPOStopped as stop:
+            result["ppo_progress"] = {"updates_done": stop.updates_done, "updates": stop.updates, "file": str(progress)}
+            timings["total_s"] = time.perf_counter() - t_start
+            write_outputs(result, run, out_dir, figures=False)
+            log(f"stopped at the time budget ({config.time_budget:g} s): {stop}, saved in {progress}; "
+                f"eval.json holds the {run.algorithm} results (\"complete\": false); continue with --resume")
+            return result
+        timings["ppo_s"] = time.perf_counter() - t0 + (earlier or {}).get("wall_clock", {}).get("ppo_s", 0.0)
         result["ppo"] = method_results(ppo, ppo_steps, families, config)
         result["ppo"]["per_variant"] = per_variant(ppo, ppo_steps, ppo_plan)
         result["ppo"]["report_steps"] = list(config.ppo.steps)
@@ -439,6 +580,7 @@ def evaluate(config: EvalConfig, log: Log = _quiet) -> dict:
     result["complete"] = True
     timings["total_s"] = time.perf_counter() - t_start
     written = write_outputs(result, run, out_dir, figures=True)
+    (out_dir / PPO_PROGRESS).unlink(missing_ok=True)  # the baseline is in eval.json now
     log(f"wrote {', '.join(p.name for p in written)} in {out_dir}")
     return result
 
@@ -472,7 +614,12 @@ def main(argv: list[str] | None = None) -> None:
     from mjx_maml import report
 
     print(report.table2_markdown(result))
-    print(summary_line(result, config.output_dir))
+    if result["complete"]:
+        print(summary_line(result, config.output_dir))
+    else:
+        progress = result["ppo_progress"]
+        print(f"stopped at the time budget ({config.time_budget:g} s): PPO baseline at update {progress['updates_done']} "
+              f"of {progress['updates']}; continue with --resume; outputs in {config.output_dir}")
 
 
 if __name__ == "__main__":

@@ -134,6 +134,44 @@ def test_ppo_baseline_on_fewer_variants(run_dir, tmp_path):
     assert all(e["n"] == 3 for e in result["maml"]["success"]["reach"])
 
 
+def test_a_chunked_baseline_stops_at_its_time_budget_and_resumes_bit_for_bit(run_dir, evaluated, tmp_path, capsys):
+    """--ppo.chunk 2 runs PPO's 3 updates (4 scan steps) in two compiled calls. Under a budget that the
+    first chunk exhausts, the call stops after it (eval.json: the meta-learner's results, "complete":
+    false; the baseline's state in ppo_progress.npz) and --resume finishes it: the same eval.json as an
+    uninterrupted chunked evaluation, and the unchunked baseline's numbers up to float rounding."""
+    chunked = [*EVAL_ARGS, "--ppo.chunk", "2"]
+    whole = tmp_path / "whole"
+    evaluate.main(["--run-dir", str(run_dir), "--out-dir", str(whole), *chunked])
+    reference = json.loads((whole / "eval.json").read_text())
+    assert not (whole / evaluate.PPO_PROGRESS).exists()
+    out = tmp_path / "budgeted"
+    capsys.readouterr()
+    evaluate.main(["--run-dir", str(run_dir), "--out-dir", str(out), *chunked, "--time-budget", "1e-6"])
+    assert "stopped at the time budget (1e-06 s): PPO baseline at update 2 of 3; continue with --resume" in capsys.readouterr().out
+    stopped = json.loads((out / "eval.json").read_text())
+    assert not stopped["complete"] and "ppo" not in stopped and stopped["maml"] == reference["maml"]
+    assert stopped["ppo_progress"]["updates_done"] == 2 and (out / evaluate.PPO_PROGRESS).exists()
+    # a resume with other settings is refused, naming them, and leaves the stopped evaluation as it was
+    err = run_main(["--run-dir", str(run_dir), "--out-dir", str(out), *chunked[:-4], "--ppo.steps", "1", "4",
+                    "--ppo.chunk", "2", "--resume"], capsys)
+    assert "--resume with settings that differ from the evaluation in" in err and "config.ppo.steps: saved [1, 3], now [1, 4]" in err
+    assert json.loads((out / "eval.json").read_text()) == stopped
+    evaluate.main(["--run-dir", str(run_dir), "--out-dir", str(out), *chunked, "--time-budget", "1e-6", "--resume"])
+    resumed = json.loads((out / "eval.json").read_text())
+    assert resumed["complete"] and "ppo_progress" not in resumed and not (out / evaluate.PPO_PROGRESS).exists()
+    for key in ("maml", "ppo"):
+        assert resumed[key] == reference[key]
+    unchunked = evaluated[1]["ppo"]["training"]
+    np.testing.assert_allclose(resumed["ppo"]["training"]["return"], unchunked["return"], rtol=1e-4)
+    # resuming a complete evaluation does nothing
+    capsys.readouterr()
+    evaluate.main(["--run-dir", str(run_dir), "--out-dir", str(out), *chunked, "--resume"])
+    assert "nothing to do: the evaluation in" in capsys.readouterr().err
+    assert json.loads((out / "eval.json").read_text()) == resumed
+    assert "--resume: no evaluation to continue in" in run_main(
+        ["--run-dir", str(run_dir), "--out-dir", str(tmp_path / "none"), *chunked, "--resume"], capsys)
+
+
 def test_run_dir_without_metrics_is_evaluated(run_dir, tmp_path):
     """A run dir holding only config.json and checkpoints/ (copied without its metrics.jsonl) is
     evaluated in full; Fig. 4, with neither training metrics nor a baseline to draw, is left out."""
@@ -346,6 +384,10 @@ def run_main(argv, capsys) -> str:
         (["--protocol", "metaworld", "--ppo.variants", "2"], "ppo.variants must be 0 under 'metaworld'; got 2"),
         (["--protocol", "metaworld", "--episodes", "4"], "episodes must be 0 under 'metaworld'"),
         (["--protocol", "metaworld", "--split", "train"], "split must be 'test' under 'metaworld'"),
+        (["--ppo.chunk", "-1"], "ppo.chunk must be an integer >= 0 (0: one call); got -1"),
+        (["--time-budget", "-1"], "time_budget must be >= 0 seconds (0: none); got -1.0"),
+        (["--time-budget", "60"], "time_budget 60 s needs --ppo.chunk N > 0"),
+        (["--time-budget", "60", "--ppo.chunk", "5", "--no-baseline"], "time_budget 60 s needs --ppo.chunk N > 0"),
     ],
 )
 def test_bad_config_values_are_named(args, message, tmp_path, capsys):
