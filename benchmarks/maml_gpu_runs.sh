@@ -27,6 +27,11 @@
 # family, 5 fresh-data steps), ML10 with Meta-World's protocol. Set ITERATIONS to the count reached by the
 # call before plus what fits, so that training ends inside the call and the meta-test follows in it
 # (PAPER_ITERATIONS / ML10_ITERATIONS: one run's count, where the two runs stand at different iterations).
+# SET=table2-ppo (issue 18 item 2's PPO row) trains PPO from scratch for Table II beside the PAPER run's newest
+# checkpoint: 500 updates of 10 x 500-step episodes on PPO_VARIANTS (default 10) of each test family's 30
+# variants, in chunks of PPO_CHUNK (default 25) updates, stopping before BUDGET_S less 40 s and resuming in the
+# next call (`python -m mjx_maml.evaluate ... --ppo.chunk --time-budget [--resume]`), into
+# runs/gpu-table2/paper/eval-ppo; call it until that eval.json says "complete": true.
 # runs/ is git-ignored: to resume in a later session, commit the handed-back $OUT/runs-gpu-table2.tgz as
 # benchmarks/results/gpu_table2_run/runs-gpu-table2.tgz (RESULTS.md §10): a call that finds no runs/gpu-table2
 # (a fresh machine or checkout) unpacks it first and resumes from its checkpoints.
@@ -44,6 +49,11 @@ case "${SET:-$impl}" in
   "$job runs/gpu-table2/paper $train_budget '--variants 30 --adapt-steps 5 --no-baseline --impl warp --seed 0' --task-set PAPER $scale --iterations ${PAPER_ITERATIONS:-${ITERATIONS:-1000}}"
   "$job runs/gpu-table2/ml10 $train_budget '--protocol metaworld --no-baseline --impl warp --seed 0' --task-set ML10 $scale --iterations ${ML10_ITERATIONS:-${ITERATIONS:-1000}}"
   ) ;;
+  table2-ppo) root=gpu-table2
+  ppo_dir=runs/gpu-table2/paper/eval-ppo ppo_budget=$((${BUDGET_S:-540} - 40))
+  runs=("r=; [ -f $ppo_dir/eval.json ] && r=--resume; python3 -m mjx_maml.evaluate --run-dir runs/gpu-table2/paper \
+--out-dir $ppo_dir --variants 30 --adapt-steps 5 --impl warp --seed 0 --ppo.variants ${PPO_VARIANTS:-10} \
+--ppo.chunk ${PPO_CHUNK:-25} --time-budget $ppo_budget \$r 2>&1 | tee -a runs/gpu-table2/paper/job.log") ;;
   jax) root=gpu runs=(
   "$job runs/gpu/reach-mb40-e20 $train_budget '$(test50 0)' $reach --meta-batch-size 40"
   "$job runs/gpu/reach-mb20-e40 $train_budget '$(test50 0)' $reach --episodes-per-task 40"
@@ -64,7 +74,7 @@ case "${SET:-$impl}" in
   "$job runs/gpu-warp/reach-wide-mb20-e20 $train_budget '$(test50 0)' $wide"
   "$job runs/gpu-warp/reach-wide-mb20-e20-s1 $train_budget '$(test50 1)' $wide --seed 1"
   ) ;;
-  *) echo "IMPL must be jax or warp (SET: table2 or unset); got IMPL='$impl' SET='${SET:-}'" >&2; exit 2 ;;
+  *) echo "IMPL must be jax or warp (SET: table2, table2-ppo or unset); got IMPL='$impl' SET='${SET:-}'" >&2; exit 2 ;;
 esac
 if [ -n "${ONLY:-}" ]; then  # ONLY="reach-mb20-e40 ...": just these runs (their directory names)
   chosen=()
