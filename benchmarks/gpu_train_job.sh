@@ -4,8 +4,9 @@
 # Trains RUN_DIR for at most TRAIN_BUDGET_S seconds (`--time-budget`; `--resume` where RUN_DIR already
 # holds a run), and once training is done runs `python -m mjx_maml.evaluate --run-dir RUN_DIR
 # EVALUATE_OPTIONS` (outputs in RUN_DIR/eval). A run whose eval/eval.json already scores its newest
-# checkpoint is not evaluated again; one that scores an older checkpoint (the run trained on since,
-# with a larger --iterations) is kept as eval-it<ITERATION> and the newest checkpoint evaluated.
+# checkpoint is not evaluated again, or, where that evaluation stopped at its --time-budget ("complete":
+# false, a chunked PPO baseline), is continued with --resume; one that scores an older checkpoint (the
+# run trained on since, with a larger --iterations) is kept as eval-it<ITERATION> and the newest evaluated.
 # Call it again in the next device call with the same arguments (and RUN_DIR carried back) to go on. The output of every call is
 # appended to RUN_DIR/job.log. One command of gpu_session.sh each, e.g. (JOBS=4: four runs side by side):
 #   OUT=$OUT JOBS=4 BUDGET_S=520 bash benchmarks/gpu_session.sh \
@@ -27,10 +28,17 @@ rm -f "$log"
 [ "$status" = 0 ] || exit "$status"
 [ "$trained" -gt 0 ] || exit 0  # stopped at the time budget: the next call resumes
 newest=$(ls "$run/checkpoints" | grep -x '[0-9]*' | sort -n | tail -1)
+resume=
 if [ -f "$run/eval/eval.json" ]; then
-  scored=$(python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["run"]["iteration"])' "$run/eval/eval.json") || exit 1
-  if [ "$scored" = "$newest" ]; then echo "$run: checkpoint $newest evaluated already ($run/eval/eval.json)"; exit 0; fi
-  mv "$run/eval" "$run/eval-it$scored" && echo "$run: kept the evaluation of checkpoint $scored as $run/eval-it$scored"
+  read -r scored complete < <(python3 -c 'import json, sys; e = json.load(open(sys.argv[1])); print(e["run"]["iteration"], e["complete"])' \
+    "$run/eval/eval.json") || exit 1
+  if [ "$scored" = "$newest" ] && [ "$complete" = True ]; then
+    echo "$run: checkpoint $newest evaluated already ($run/eval/eval.json)"; exit 0
+  elif [ "$scored" = "$newest" ]; then
+    resume=--resume && echo "$run: continuing the evaluation of checkpoint $newest that stopped at its time budget"
+  else
+    mv "$run/eval" "$run/eval-it$scored" && echo "$run: kept the evaluation of checkpoint $scored as $run/eval-it$scored"
+  fi
 fi
 # shellcheck disable=SC2086  # the options are one quoted word of several
-python3 -m mjx_maml.evaluate --run-dir "$run" $evaluate_options 2>&1 | tee -a "$run/job.log"
+python3 -m mjx_maml.evaluate --run-dir "$run" $evaluate_options $resume 2>&1 | tee -a "$run/job.log"

@@ -61,8 +61,10 @@ if args[:2] in (["-m", "mjx_maml.train"], ["-m", "mjx_maml.evaluate"]):
         print(os.environ["FAKE_TRAIN_LINE"])
     else:
         run = Path(args[args.index("--run-dir") + 1])
-        (run / "eval").mkdir()
-        (run / "eval/eval.json").write_text(json.dumps({{"run": {{"iteration": int(os.environ["FAKE_NEWEST"])}}}}))
+        (run / "eval").mkdir(exist_ok=True)
+        complete = os.environ.get("FAKE_COMPLETE", "1") == "1"
+        (run / "eval/eval.json").write_text(json.dumps({{"run": {{"iteration": int(os.environ["FAKE_NEWEST"])}},
+                                                        "complete": complete}}))
     sys.exit(0)
 os.execv({python!r}, [{python!r}, *args])
 """
@@ -80,9 +82,9 @@ def job(tmp_path):
     (run / "checkpoints/25").mkdir()
     (run / "config.json").write_text("{}")
 
-    def call(train_line: str, newest: int = 25) -> subprocess.CompletedProcess:
+    def call(train_line: str, newest: int = 25, complete: bool = True) -> subprocess.CompletedProcess:
         env = {**os.environ, "PATH": f"{bin_dir}:{os.environ['PATH']}", "FAKE_LOG": str(log),
-               "FAKE_TRAIN_LINE": train_line, "FAKE_NEWEST": str(newest)}
+               "FAKE_TRAIN_LINE": train_line, "FAKE_NEWEST": str(newest), "FAKE_COMPLETE": str(int(complete))}
         return subprocess.run(["bash", str(REPO / "benchmarks/gpu_train_job.sh"), str(run), "60", "--variants 3",
                                "--task-set", "PAPER", "--iterations", "25"],
                               cwd=REPO, env=env, capture_output=True, text=True)
@@ -112,3 +114,16 @@ def test_a_trained_run_is_evaluated_once_and_again_after_more_training(job):
     assert json.loads((run / "eval/eval.json").read_text())["run"]["iteration"] == 30
     assert "mjx_maml.evaluate --run-dir" in log.read_text().splitlines()[-1]
     assert "kept the evaluation of checkpoint 25" in result.stdout
+
+
+def test_an_evaluation_stopped_at_its_time_budget_is_resumed(job):
+    """An eval.json of the newest checkpoint with "complete": false (a chunked PPO baseline stopped at
+    its --time-budget) is continued with --resume, until it is complete."""
+    call, run, log = job
+    assert call("done: 25 iterations", complete=False).returncode == 0
+    result = call("nothing to do: the run has 25 iterations", complete=False)
+    assert "continuing the evaluation of checkpoint 25" in result.stdout
+    assert log.read_text().splitlines()[-1].endswith("--variants 3 --resume")
+    call("nothing to do: the run has 25 iterations")  # this one completes it
+    assert "evaluated already" in call("nothing to do: the run has 25 iterations").stdout
+    assert not (run / "eval-it25").exists()
