@@ -307,30 +307,32 @@ def ppo_curve(run: Run, ppo: PPOConfig, env, eval_env, plan: Plan, rng: jax.Arra
             f"{plan.horizon} steps")
 
     def start(rng):
+        """((params, opt_state) of the N fresh policies, the rollouts' PRNGKey)."""
         init_rng, rollout_rng = jax.random.split(rng)
         params = baseline.init_params(adapter.policy, init_rng, n)
-        return (params, jax.vmap(optimizer.init)(params)), update_keys(rollout_rng, n_updates)
+        return (params, jax.vmap(optimizer.init)(params)), rollout_rng
 
     if not ppo.chunk:
         def run_all(tasks, rng):
-            init_rng, rollout_rng = jax.random.split(rng)
-            params = baseline.init_params(adapter.policy, init_rng, n)
-            return update_curve(env, eval_env, adapter.policy.apply, update, adapter.advantage_fn, params,
-                                jax.vmap(optimizer.init)(params), tasks, rollout_rng, n_updates, plan.horizon,
-                                eval_steps, plan.test_horizon)
+            (params, opt_state), rollout_rng = start(rng)
+            return update_curve(env, eval_env, adapter.policy.apply, update, adapter.advantage_fn, params, opt_state,
+                                tasks, rollout_rng, n_updates, plan.horizon, eval_steps, plan.test_horizon)
 
         log(f"PPO baseline: compiling one call over {what}")
         return run_jitted("PPO baseline", run_all, (plan.tasks, rng), log)
 
     eval_steps = check_eval_steps(n_updates, eval_steps)
     chunks = -(-(n_updates + 1) // ppo.chunk)
-    carry, keys = jax.jit(start)(rng)
+    carry, rollout_rng = jax.jit(start)(rng)
+    keys = update_keys(rollout_rng, n_updates)
     keys = jnp.concatenate([keys, jnp.repeat(keys[-1:], chunks * ppo.chunk - len(keys), axis=0)])  # pads past U
     treedef = jax.tree.structure(carry)
     outputs, done = [], 0
     if progress is not None and progress.exists():
         with np.load(progress) as saved:
-            if str(saved["fingerprint"]) == fingerprint:
+            if str(saved["fingerprint"]) != fingerprint:
+                log(f"PPO baseline: {progress} holds another evaluation's progress; starting from update 0")
+            else:
                 done = int(saved["chunks_done"])
                 carry = jax.tree.unflatten(treedef, [jnp.asarray(saved[f"carry_{i}"]) for i in range(treedef.num_leaves)])
                 outputs = [saved[f"out_{i}"] for i in range(int(saved["n_outputs"]))]
