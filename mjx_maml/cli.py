@@ -1,5 +1,5 @@
 """What the command lines (`train`, `evaluate`) share: their --help listings, the quiet import of the
-envs, progress lines and error exits.
+envs, progress lines, error exits and the saved options a --resume defaults to.
 
 A plain-Python module: the commands parse their arguments (and answer `--help`) before anything
 imports JAX, MJX or the envs (which they then import with `envs.runtime.configure()` called before
@@ -14,9 +14,15 @@ gradient, metric or parameter during training).
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import sys
 import textwrap
 from collections.abc import Mapping
+from pathlib import Path
+from typing import Any, TypeVar
+
+Config = TypeVar("Config")
 
 # The Meta-World v3 task families the envs implement (`envs.TASK_NAMES`, listed here so that --help
 # needs no import of the envs; tests/test_faults.py checks that the two agree).
@@ -89,3 +95,43 @@ def exit_with_error(prog: str, err: BaseException, code: int) -> None:
     in the exception chain."""
     print(f"{prog}: error: {' '.join(str(err).splitlines())}", file=sys.stderr, flush=True)
     raise SystemExit(code) from err
+
+
+def option_value(argv: list[str], name: str) -> str | None:
+    """The value of the last `name X` or `name=X` in `argv` (e.g. name "--out-dir"), None if absent:
+    what a command needs to find a saved run before its arguments are parsed against it."""
+    value = None
+    for i, arg in enumerate(argv):
+        if arg == name and i + 1 < len(argv):
+            value = argv[i + 1]
+        elif arg.startswith(name + "="):
+            value = arg.split("=", 1)[1]
+    return value
+
+
+def with_saved_options(config: Config, path: Path, per_call: tuple[str, ...], key: str | None = None) -> Config:
+    """`config` (a frozen dataclass of a command line) with every field but those of `per_call` set to
+    the value saved in the JSON file at `path` (or in its entry `key`): a resume's defaults; nested
+    dataclasses field by field, JSON lists back to tuples, strings of Path fields to paths. Saved
+    fields the dataclass no longer has are left out.
+
+    Raises:
+      ValueError: a file that is not such a JSON object, naming it.
+    """
+    def replaced(default: Any, saved: dict, skip: tuple[str, ...] = ()) -> Any:
+        fields = {f.name: f for f in dataclasses.fields(default) if f.name not in skip}
+        return dataclasses.replace(default, **{k: value_of(fields[k], getattr(default, k), v)
+                                               for k, v in saved.items() if k in fields})
+
+    def value_of(field: dataclasses.Field, default: Any, saved: Any) -> Any:
+        if dataclasses.is_dataclass(default):
+            return replaced(default, saved)
+        if isinstance(saved, str) and "Path" in str(field.type):
+            return Path(saved)
+        return tuple(saved) if isinstance(saved, list) else saved
+
+    try:
+        saved = json.loads(Path(path).read_text())
+        return replaced(config, saved if key is None else saved[key], per_call)
+    except (OSError, json.JSONDecodeError, AttributeError, TypeError, KeyError) as err:
+        raise ValueError(f"--resume: {path} does not hold the saved options of a run ({err!r})") from err

@@ -33,6 +33,7 @@ from __future__ import annotations
 import dataclasses
 import inspect
 import json
+import sys
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Literal
@@ -113,8 +114,9 @@ class EvalConfig:
         baseline's progress saved; `--resume` continues (for 10-minute GPU-machine calls).
       resume: continue the evaluation in the output dir that stopped at its time budget: its
         eval.json's meta-learner results are kept (not recomputed) and the PPO baseline goes on
-        from its saved progress. The settings must be the same (each differing one is named);
-        an evaluation that is complete is left as it is.
+        from its saved progress. Every option not given is the saved evaluation's (but out_dir,
+        time_budget and compile_cache); one given must not change its settings (each differing one
+        is named). An evaluation that is complete is left as it is.
       ppo: the baseline's settings.
       metaworld: settings of the "metaworld" protocol.
     """
@@ -481,12 +483,15 @@ def evaluate(config: EvalConfig, log: Log = _quiet) -> dict:
 
     Raises:
       ValueError: a missing run dir or config, an output dir that cannot be written (both before any
-        computation), an unusable --baseline-from (before the meta-learner's curve), an unreadable
-        checkpoint, or settings the run's env cannot take.
+        computation), an unusable --baseline-from or a --resume with nothing to continue or other
+        settings (before the meta-learner's curve), an unreadable checkpoint, or settings the run's
+        env cannot take.
     """
     t_start = time.perf_counter()
     runs.read_config(config.run_dir)
     out_dir = prepare_output_dir(config.output_dir)
+    if config.resume and not (out_dir / "eval.json").is_file():  # before the run is loaded
+        raise ValueError(f"--resume: no evaluation to continue in {out_dir} ({out_dir / 'eval.json'} is missing)")
     cli.import_envs()
     import envs.task_sets
     import jax
@@ -601,10 +606,27 @@ def summary_line(result: dict, out_dir: Path) -> str:
             f"({result['wall_clock']['total_s']:.0f} s)")
 
 
+def parse_args(argv: list[str] | None) -> EvalConfig:
+    """The EvalConfig of a command line (default sys.argv). With --resume, every option not given is
+    the stopped evaluation's (its eval.json's config) but those of `PER_CALL_CONFIG`, so `--run-dir R
+    [--out-dir D] --resume --time-budget S` continues it.
+
+    Raises:
+      ValueError: an invalid value or an unreadable eval.json; SystemExit: for --help and unknown options.
+    """
+    argv = sys.argv[1:] if argv is None else argv
+    run_dir, out_dir, default = cli.option_value(argv, "--run-dir"), cli.option_value(argv, "--out-dir"), None
+    saved = Path(out_dir) if out_dir else Path(run_dir) / "eval" if run_dir else None
+    if "--resume" in argv and saved is not None and (saved / "eval.json").is_file():  # none: evaluate() names it
+        default = cli.with_saved_options(EvalConfig(run_dir=Path(run_dir or ".")), saved / "eval.json", PER_CALL_CONFIG,
+                                         key="config")
+    return tyro.cli(EvalConfig, args=argv, default=default, prog="python -m mjx_maml.evaluate", description=DESCRIPTION)
+
+
 def main(argv: list[str] | None = None) -> None:
     """The command line: parses `argv` (default sys.argv), evaluates, prints Table II and a summary line."""
     try:
-        config = tyro.cli(EvalConfig, args=argv, prog="python -m mjx_maml.evaluate", description=DESCRIPTION)
+        config = parse_args(argv)
         cli.configure_process(config.compile_cache)
         result = evaluate(config, lambda message: cli.status(PROG, message))
     except ValueError as err:

@@ -518,34 +518,6 @@ PER_CALL_FIELDS = ("out_dir", "resume", "time_budget", "devices", "cpu_devices",
                    "num_processes", "process_id")
 
 
-def saved_config(config: TrainConfig) -> TrainConfig:
-    """The defaults of a --resume: the run saved in `config.out_dir` (its config.json) with this call's
-    `PER_CALL_FIELDS`; `config` itself where there is no saved run (check_run_dir then names what is
-    missing). Saved fields this code no longer has are left out (check_resumable names them).
-
-    Raises:
-      ValueError: a config.json that is not a training run's, naming the file.
-    """
-    path = config.out_dir / "config.json"
-    if not path.is_file():
-        return config
-
-    def value_of(default: Any, saved: Any) -> Any:
-        if dataclasses.is_dataclass(default):
-            names = {f.name for f in dataclasses.fields(default)}
-            return dataclasses.replace(default, **{k: value_of(getattr(default, k), v)
-                                                   for k, v in saved.items() if k in names})
-        return tuple(saved) if isinstance(saved, list) else saved
-
-    try:
-        saved = json.loads(path.read_text())
-        names = {f.name for f in dataclasses.fields(TrainConfig)} - set(PER_CALL_FIELDS)
-        return dataclasses.replace(config, **{k: value_of(getattr(config, k), v)
-                                              for k, v in saved.items() if k in names})
-    except (json.JSONDecodeError, AttributeError, TypeError) as err:
-        raise ValueError(f"--resume: {path} is not a training run's config.json: {err!r}") from err
-
-
 def parse_args(argv: list[str]) -> TrainConfig:
     """The TrainConfig of a command line: `--preset NAME` (anywhere) picks the algorithm settings,
     every other option overrides single fields of it. With --resume and no --preset, every option not
@@ -558,15 +530,12 @@ def parse_args(argv: list[str]) -> TrainConfig:
         --help and unknown options.
     """
     preset, rest = split_preset(argv)
-
-    def parse(default: TrainConfig) -> TrainConfig:
-        return tyro.cli(TrainConfig, args=rest, default=default, prog="python -m mjx_maml.train",
-                        description=DESCRIPTION, config=(tyro.conf.OmitArgPrefixes,))
-
-    config = parse(preset_config(preset))
-    if not config.resume or len(rest) < len(argv):  # a fresh run, or a resume that names its preset
-        return config
-    return parse(saved_config(config))
+    default = preset_config(preset)
+    saved = Path(cli.option_value(rest, "--out-dir") or default.out_dir) / "config.json"  # none: check_run_dir names it
+    if "--resume" in rest and len(rest) == len(argv) and saved.is_file():  # a resume that names no preset
+        default = cli.with_saved_options(default, saved, PER_CALL_FIELDS)
+    return tyro.cli(TrainConfig, args=rest, default=default, prog="python -m mjx_maml.train",
+                    description=DESCRIPTION, config=(tyro.conf.OmitArgPrefixes,))
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -138,7 +138,8 @@ def test_a_chunked_baseline_stops_at_its_time_budget_and_resumes_bit_for_bit(run
     """--ppo.chunk 2 runs PPO's 3 updates (4 scan steps) in two compiled calls. Under a budget that the
     first chunk exhausts, the call stops after it (eval.json: the meta-learner's results, "complete":
     false; the baseline's state in ppo_progress.npz) and --resume finishes it: the same eval.json as an
-    uninterrupted chunked evaluation, and the unchunked baseline's numbers up to float rounding."""
+    uninterrupted chunked evaluation, and the unchunked baseline's numbers up to float rounding. A
+    resume takes the options it is not given from the stopped evaluation's eval.json."""
     chunked = [*EVAL_ARGS, "--ppo.chunk", "2"]
     whole = tmp_path / "whole"
     evaluate.main(["--run-dir", str(run_dir), "--out-dir", str(whole), *chunked])
@@ -156,7 +157,8 @@ def test_a_chunked_baseline_stops_at_its_time_budget_and_resumes_bit_for_bit(run
                     "--ppo.chunk", "2", "--resume"], capsys)
     assert "--resume with settings that differ from the evaluation in" in err and "config.ppo.steps: saved [1, 3], now [1, 4]" in err
     assert json.loads((out / "eval.json").read_text()) == stopped
-    evaluate.main(["--run-dir", str(run_dir), "--out-dir", str(out), *chunked, "--time-budget", "1e-6", "--resume"])
+    # the resume names only the run, its output dir and its budget: the rest is the saved evaluation's
+    evaluate.main(["--run-dir", str(run_dir), "--out-dir", str(out), "--time-budget", "1e-6", "--resume"])
     resumed = json.loads((out / "eval.json").read_text())
     assert resumed["complete"] and "ppo_progress" not in resumed and not (out / evaluate.PPO_PROGRESS).exists()
     for key in ("maml", "ppo"):

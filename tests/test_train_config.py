@@ -206,7 +206,7 @@ def test_a_resume_takes_every_option_it_is_not_given_from_the_saved_run(tmp_path
     # no saved run: the command line as given (check_run_dir then names the missing config.json)
     assert parse_args(["--out-dir", str(tmp_path / "none"), "--resume"]).task_set == TrainConfig().task_set
     (tmp_path / "config.json").write_text("{not json")
-    with pytest.raises(ValueError, match=r"--resume: .*config\.json is not a training run's config\.json"):
+    with pytest.raises(ValueError, match=r"--resume: .*config\.json does not hold the saved options of a run"):
         parse_args(["--out-dir", str(tmp_path), "--resume"])
 
 
