@@ -97,6 +97,18 @@ def exit_with_error(prog: str, err: BaseException, code: int) -> None:
     raise SystemExit(code) from err
 
 
+def flatten(tree: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested dicts as one dict with dotted keys: {"maml": {"outer_lr": 0.01}} -> {"maml.outer_lr": 0.01}
+    (how a resume names the saved settings it differs from)."""
+    flat: dict[str, Any] = {}
+    for key, value in tree.items():
+        if isinstance(value, dict):
+            flat.update(flatten(value, f"{prefix}{key}."))
+        else:
+            flat[f"{prefix}{key}"] = value
+    return flat
+
+
 def option_value(argv: list[str], name: str) -> str | None:
     """The value of the last `name X` or `name=X` in `argv` (e.g. name "--out-dir"), None if absent:
     what a command needs to find a saved run before its arguments are parsed against it."""

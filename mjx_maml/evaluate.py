@@ -40,7 +40,7 @@ from typing import TYPE_CHECKING, Any, Callable, Literal
 
 import tyro
 
-from mjx_maml import cli, runs, train
+from mjx_maml import cli, runs
 from mjx_maml.baseline_config import OPTIMIZERS, PPOConfig
 from mjx_maml.outputs import atomic_path, atomic_write_text, prepare_output_dir
 from mjx_maml.protocol_config import PROTOCOL_SUMMARIES, MetaWorldSettings, VariantsSettings
@@ -450,7 +450,7 @@ def resumed_result(out_dir: Path, result: dict) -> dict:
     except (OSError, json.JSONDecodeError, KeyError, TypeError, AttributeError) as err:
         raise ValueError(f"--resume: no evaluation to continue in {out_dir} ({path}: {err!r})") from err
     now = settings_view(result)
-    flat_before, flat_now = train.flatten(before), train.flatten(now)
+    flat_before, flat_now = cli.flatten(before), cli.flatten(now)
     diffs = [f"{k}: saved {flat_before.get(k)!r}, now {flat_now.get(k)!r}"
              for k in sorted(set(flat_before) | set(flat_now)) if flat_before.get(k) != flat_now.get(k)]
     if diffs:

@@ -184,17 +184,6 @@ def config_json(config: TrainConfig) -> dict[str, Any]:
     return json.loads(json.dumps(dataclasses.asdict(config), default=str))
 
 
-def flatten(tree: dict[str, Any], prefix: str = "") -> dict[str, Any]:
-    """Nested dicts as one dict with dotted keys: {"maml": {"outer_lr": 0.01}} -> {"maml.outer_lr": 0.01}."""
-    flat: dict[str, Any] = {}
-    for key, value in tree.items():
-        if isinstance(value, dict):
-            flat.update(flatten(value, f"{prefix}{key}."))
-        else:
-            flat[f"{prefix}{key}"] = value
-    return flat
-
-
 # The choices a config may leave "auto" and a resume takes from the saved run, with the value of runs
 # saved before the option existed (MJX's JAX physics, family by family).
 AUTO_FROM_SAVED: dict[str, str] = {"impl": "jax", "mixed_step": "per-family"}
@@ -211,7 +200,8 @@ def check_resumable(saved: dict[str, Any], config: TrainConfig) -> None:
     """Raises ValueError naming every numbers-changing field (dotted, e.g. `maml.outer_lr`) whose value
     differs from the saved run's."""
     absent = object()
-    now, before = flatten(config_json(with_saved_choices(config, saved))), {**AUTO_FROM_SAVED, **flatten(saved)}
+    now = cli.flatten(config_json(with_saved_choices(config, saved)))
+    before = {**AUTO_FROM_SAVED, **cli.flatten(saved)}
 
     def show(value: Any) -> str:
         return "(absent)" if value is absent else repr(value)
