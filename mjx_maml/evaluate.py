@@ -365,6 +365,9 @@ def ppo_curve(run: Run, ppo: PPOConfig, env, eval_env, plan: Plan, rng: jax.Arra
                 np.savez(tmp, fingerprint=fingerprint, chunks_done=i + 1, n_outputs=len(outputs), **leaves,
                          **{f"out_{j}": o for j, o in enumerate(outputs)})
         last = time.perf_counter() - t0
+        success = outputs[-1][at:min(at + ppo.chunk, n_updates)]  # the chunk's updates' rollout success, per task
+        log(f"PPO baseline: chunk {i + 1} of {chunks} (updates {at}-{min(at + ppo.chunk, n_updates)}) in {last:.1f} s"
+            + (f", rollout success {success[-1].mean():.3f} at its last update" if len(success) else ""))
     log("PPO baseline: ran every chunk")
     return curve_of(eval_steps, n_updates, tuple(outputs[:-2]), tuple(outputs[-2:]))
 
