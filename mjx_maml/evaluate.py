@@ -22,8 +22,8 @@ atomically (`mjx_maml.outputs`): eval.json (with `"complete": false`) and table.
 meta-learner's curve, then every file once the PPO baseline is done (`"complete": true`), so an
 interrupted evaluation keeps what it finished. With `--ppo.chunk C` the baseline runs C updates
 per compiled call and saves its state after each (`ppo_progress.npz`), `--time-budget` stops the call
-between chunks and `--resume` continues it from there, keeping eval.json's meta-learner results
-(for capped GPU calls; bit for bit). Progress (loading, compiling and running each
+between chunks (eval.json's "ppo_progress": what the baseline has measured so far) and `--resume`
+continues it from there, keeping eval.json's meta-learner results (for capped GPU calls; bit for bit). Progress (loading, compiling and running each
 method, per-family results) goes to stderr; the table and a `done: ...` summary line to stdout.
 An unreadable newest checkpoint is refused, naming the newest readable one for `--checkpoint`.
 """
@@ -275,11 +275,13 @@ PPO_PROGRESS = "ppo_progress.npz"  # in the output dir: a chunked PPO baseline's
 
 
 class PPOStopped(Exception):
-    """The chunked PPO baseline stopped at the time budget; its progress file holds `updates_done`."""
+    """The chunked PPO baseline stopped at the time budget; its progress file holds `updates_done`,
+    `curve` what it has measured so far (the evaluated counts below the scan steps done, the first
+    `updates_done` updates' rollouts): final numbers, which the resumed baseline repeats bit for bit."""
 
-    def __init__(self, updates_done: int, updates: int):
+    def __init__(self, updates_done: int, updates: int, curve: Curve):
         super().__init__(f"PPO baseline at update {updates_done} of {updates}")
-        self.updates_done, self.updates = updates_done, updates
+        self.updates_done, self.updates, self.curve = updates_done, updates, curve
 
 
 def ppo_curve(run: Run, ppo: PPOConfig, env, eval_env, plan: Plan, rng: jax.Array, eval_steps: tuple[int, ...],
@@ -353,7 +355,10 @@ def ppo_curve(run: Run, ppo: PPOConfig, env, eval_env, plan: Plan, rng: jax.Arra
     last = 0.0
     for i in range(done, chunks):
         if deadline is not None and i > done and time.perf_counter() + last > deadline:
-            raise PPOStopped(min(i * ppo.chunk, n_updates), n_updates)
+            counts = i * ppo.chunk  # the scan steps done: counts 0 .. counts - 1 evaluated, min(counts, U) updates
+            so_far = curve_of(tuple(s for s in eval_steps if s < counts), min(counts, n_updates),
+                              tuple(outputs[:-2]), tuple(outputs[-2:]))
+            raise PPOStopped(min(counts, n_updates), n_updates, so_far)
         t0 = time.perf_counter()
         at = i * ppo.chunk
         carry, out = compiled(carry, plan.tasks, keys[at:at + ppo.chunk], counts + at)
@@ -370,6 +375,28 @@ def ppo_curve(run: Run, ppo: PPOConfig, env, eval_env, plan: Plan, rng: jax.Arra
             + (f", rollout success {success[-1].mean():.3f} at its last update" if len(success) else ""))
     log("PPO baseline: ran every chunk")
     return curve_of(eval_steps, n_updates, tuple(outputs[:-2]), tuple(outputs[-2:]))
+
+
+def ppo_results(curve: Curve, config: EvalConfig, plan: Plan, families: tuple[str, ...]) -> dict:
+    """eval.json's "ppo" block (or, for a baseline stopped at its budget, what "ppo_progress" holds of it):
+    `method_results` at the curve's evaluated counts, per variant, the reported counts among them, the
+    optimizer, and the training curve: each update's env steps per task and its rollouts' mean return and
+    success over all tasks and per family ("by_family")."""
+    import numpy as np
+
+    steps = list(curve.eval_steps)
+    out = method_results(curve, steps, families, config)
+    out["per_variant"] = per_variant(curve, steps, plan)
+    out["report_steps"] = [s for s in config.ppo.steps if s in steps]
+    out["optimizer"], out["lr"] = config.ppo.optimizer, config.ppo.lr
+    data = {"return": np.asarray(curve.data_return), "success": np.asarray(curve.data_success)}  # (U, N)
+    per_family = {k: v.reshape(len(v), len(families), plan.per_family).mean(-1) for k, v in data.items()}
+    out["training"] = {
+        "env_steps": [(u + 1) * plan.episodes * plan.horizon for u in range(len(data["return"]))],
+        **{k: v.mean(-1).tolist() for k, v in data.items()},
+        "by_family": {f: {k: v[:, i].tolist() for k, v in per_family.items()} for i, f in enumerate(families)},
+    }
+    return out
 
 
 def method_results(curve: Curve, steps: list[int], families: tuple[str, ...], config: EvalConfig) -> dict:
@@ -568,23 +595,15 @@ def evaluate(config: EvalConfig, log: Log = _quiet) -> dict:
                             task_set.make_env(families, ppo_plan.per_family), ppo_plan, ppo_rng, tuple(ppo_steps), log,
                             progress, json.dumps(settings_view(result), sort_keys=True), deadline)
         except PPOStopped as stop:
-            result["ppo_progress"] = {"updates_done": stop.updates_done, "updates": stop.updates, "file": str(progress)}
+            result["ppo_progress"] = {"updates_done": stop.updates_done, "updates": stop.updates, "file": str(progress),
+                                      **ppo_results(stop.curve, config, ppo_plan, families)}
             timings["total_s"] = time.perf_counter() - t_start
             write_outputs(result, run, out_dir, figures=False)
             log(f"stopped at the time budget ({config.time_budget:g} s): {stop}, saved in {progress}; "
                 f"eval.json holds the {run.algorithm} results (\"complete\": false); continue with --resume")
             return result
         timings["ppo_s"] = time.perf_counter() - t0 + (earlier or {}).get("wall_clock", {}).get("ppo_s", 0.0)
-        result["ppo"] = method_results(ppo, ppo_steps, families, config)
-        result["ppo"]["per_variant"] = per_variant(ppo, ppo_steps, ppo_plan)
-        result["ppo"]["report_steps"] = list(config.ppo.steps)
-        result["ppo"]["optimizer"], result["ppo"]["lr"] = config.ppo.optimizer, config.ppo.lr
-        per_update = plan.episodes * plan.horizon
-        result["ppo"]["training"] = {
-            "env_steps": [(u + 1) * per_update for u in range(config.ppo.n_updates)],
-            "return": np.asarray(ppo.data_return).mean(-1).tolist(),
-            "success": np.asarray(ppo.data_success).mean(-1).tolist(),
-        }
+        result["ppo"] = ppo_results(ppo, config, ppo_plan, families)
         for line in family_lines("PPO", result["ppo"], result["families"]):
             log(line)
     result["complete"] = True

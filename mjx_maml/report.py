@@ -53,8 +53,11 @@ def at_step(section: dict, key: str, family: str, step: int) -> dict:
 
 def table2_sections(result: dict) -> list[tuple[str, str, int]]:
     """[(row label, eval.json section, step)] of Table II's rows, in order: PPO's reported steps (if
-    evaluated), then the meta-learner after its last adaptation step."""
-    rows = [(f"PPO {s} steps", "ppo", s) for s in result["ppo"]["report_steps"]] if "ppo" in result else []
+    evaluated; of a baseline stopped at its time budget, those it has reached, from "ppo_progress"), then
+    the meta-learner after its last adaptation step."""
+    section = "ppo" if "ppo" in result else "ppo_progress"
+    reported = result.get(section, {}).get("report_steps", [])  # a stopped evaluation's before 2026-12-25: none
+    rows = [(f"PPO {s} steps", section, s) for s in reported]
     k = result["maml"]["steps"][-1]
     return rows + [(f"MAML-PPO {k} steps", "maml", k)]
 
@@ -90,6 +93,12 @@ def steps_markdown(result: dict) -> str:
 def report_markdown(result: dict) -> str:
     intervals = result["intervals"]
     partial = "" if result.get("complete", True) else "**Partial results: the PPO baseline has not finished.**\n\n"
+    if "ppo_progress" in result and "training" in result["ppo_progress"]:
+        progress, columns = result["ppo_progress"], table_columns(result["families"])
+        last = {f: progress["training"]["by_family"][f]["success"][-1] for f in columns}
+        partial += (f"It stopped at update {progress['updates_done']} of {progress['updates']} (`--resume` continues it); "
+                    f"its rollouts' success at update {progress['updates_done']}: "
+                    + ", ".join(f"{f} {100 * v:.1f} %" for f, v in last.items()) + ".\n\n")
     return (
         f"# Evaluation of {result['run']['dir']} (iteration {result['run']['iteration']}, "
         f"task set {result['run']['task_set']}, protocol {result['protocol']})\n\n" + partial +

@@ -152,6 +152,19 @@ def test_a_chunked_baseline_stops_at_its_time_budget_and_resumes_bit_for_bit(run
     stopped = json.loads((out / "eval.json").read_text())
     assert not stopped["complete"] and "ppo" not in stopped and stopped["maml"] == reference["maml"]
     assert stopped["ppo_progress"]["updates_done"] == 2 and (out / evaluate.PPO_PROGRESS).exists()
+    # what the stopped baseline has measured is final: the counts evaluated and the updates done so far
+    progress, full = stopped["ppo_progress"], reference["ppo"]
+    assert progress["steps"] == [0, 1] and progress["report_steps"] == [1]
+    for key in ("success", "return"):
+        assert {f: v for f, v in progress[key].items()} == {f: v[:2] for f, v in full[key].items()}
+    for key in ("env_steps", "return", "success"):
+        assert progress["training"][key] == full["training"][key][:2]
+    for f in stopped["families"]:
+        assert progress["training"]["by_family"][f] == {k: v[:2] for k, v in full["training"]["by_family"][f].items()}
+    np.testing.assert_allclose(np.mean([progress["training"]["by_family"][f]["return"] for f in stopped["families"]], 0),
+                               progress["training"]["return"], rtol=1e-6)
+    table = (out / "table.md").read_text()
+    assert "PPO 1 steps" in table_cells(table[table.index("## Table II"):]) and "It stopped at update 2 of 3" in table
     # a resume with other settings is refused, naming them, and leaves the stopped evaluation as it was
     err = run_main(["--run-dir", str(run_dir), "--out-dir", str(out), *chunked[:-4], "--ppo.steps", "1", "4",
                     "--ppo.chunk", "2", "--resume"], capsys)
