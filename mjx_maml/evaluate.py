@@ -23,8 +23,9 @@ meta-learner's curve, then every file once the PPO baseline is done (`"complete"
 interrupted evaluation keeps what it finished. With `--ppo.chunk C` the baseline runs C updates
 per compiled call and saves its state after each (`ppo_progress.npz`), `--time-budget` stops the call
 between chunks (eval.json's "ppo_progress": what the baseline has measured so far) and `--resume`
-continues it from there, keeping eval.json's meta-learner results (for capped GPU calls; bit for bit). Progress (loading, compiling and running each
-method, per-family results) goes to stderr; the table and a `done: ...` summary line to stdout.
+continues it from there, keeping eval.json's meta-learner results (for capped GPU calls; bit for
+bit). Progress (loading, compiling and running each method, per-family results) goes to stderr;
+the table and a `done: ...` summary line to stdout.
 An unreadable newest checkpoint is refused, naming the newest readable one for `--checkpoint`.
 """
 
@@ -355,10 +356,10 @@ def ppo_curve(run: Run, ppo: PPOConfig, env, eval_env, plan: Plan, rng: jax.Arra
     last = 0.0
     for i in range(done, chunks):
         if deadline is not None and i > done and time.perf_counter() + last > deadline:
-            counts = i * ppo.chunk  # the scan steps done: counts 0 .. counts - 1 evaluated, min(counts, U) updates
-            so_far = curve_of(tuple(s for s in eval_steps if s < counts), min(counts, n_updates),
+            scanned = i * ppo.chunk  # counts 0 .. scanned - 1 evaluated, min(scanned, U) updates done
+            so_far = curve_of(tuple(s for s in eval_steps if s < scanned), min(scanned, n_updates),
                               tuple(outputs[:-2]), tuple(outputs[-2:]))
-            raise PPOStopped(min(counts, n_updates), n_updates, so_far)
+            raise PPOStopped(min(scanned, n_updates), n_updates, so_far)
         t0 = time.perf_counter()
         at = i * ppo.chunk
         carry, out = compiled(carry, plan.tasks, keys[at:at + ppo.chunk], counts + at)

@@ -156,7 +156,7 @@ def test_a_chunked_baseline_stops_at_its_time_budget_and_resumes_bit_for_bit(run
     progress, full = stopped["ppo_progress"], reference["ppo"]
     assert progress["steps"] == [0, 1] and progress["report_steps"] == [1]
     for key in ("success", "return"):
-        assert {f: v for f, v in progress[key].items()} == {f: v[:2] for f, v in full[key].items()}
+        assert progress[key] == {f: v[:2] for f, v in full[key].items()}
     for key in ("env_steps", "return", "success"):
         assert progress["training"][key] == full["training"][key][:2]
     for f in stopped["families"]:
