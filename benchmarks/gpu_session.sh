@@ -22,7 +22,7 @@
 #       -> .whl/warp/part-00 .. part-NN, .whl/warp/SHA256SUMS (the wheel's sha256) and .whl/warp/PARTS (the
 #          parts' names). PART_BYTES defaults to what fits one call beside the working tree that travels
 #          (64 MB less the tracked and untracked-not-ignored files, less a 2 MB margin; at most 40 MB):
-#          34 MB, five parts, with the 27.6 MB tree of 2026-12-25. Split again when the tree has grown.
+#          27.7 MB, six parts, with the 34.3 MB tree of the twenty-third session. Split again when the tree has grown.
 #   run(command="OUT=$OUT bash benchmarks/gpu_session.sh '<cmd>' ...", carry=[".whl/gpu312"])
 #   run(command="bash benchmarks/gpu_session.sh --stage-warp", carry=[".whl/warp/part-00", ".whl/warp/SHA256SUMS", ".whl/warp/PARTS"])
 #   ... the same for the other parts but the last ...
@@ -36,7 +36,7 @@
 # Every call stages the parts it carries under /tmp/warp_parts (--stage-warp: and does nothing else),
 # so the calls that stage parts can run commands too (the parts in any order); the call that brings
 # the last part PARTS names reassembles and installs the wheel (a wrong sha256 is an error naming the
-# staged parts). The working tree travels with every call (26.7 MB on 2026-12-25): no part fits one
+# staged parts). The working tree travels with every call (34.3 MB in the twenty-third session): no part fits one
 # call's 64 MiB beside .whl/gpu312 (26 MB), so the wheels go first, alone.
 set -u
 CALL_MAX_BYTES=64000000   # what one device call carries, the working tree and the carried paths (64 MiB by
