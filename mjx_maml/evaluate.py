@@ -353,15 +353,18 @@ def ppo_curve(run: Run, ppo: PPOConfig, env, eval_env, plan: Plan, rng: jax.Arra
     counts = jnp.arange(ppo.chunk, dtype=jnp.int32)
     compiled = jax.jit(chunk).lower(carry, plan.tasks, keys[:ppo.chunk], counts).compile()
     log(f"PPO baseline: compiled in {time.perf_counter() - t0:.1f} s; running {chunks - done} of {chunks} chunks")
+
+    def measured(scanned: int) -> Curve:
+        """What counts 0 .. scanned - 1 measured: their eval steps, their min(scanned, U) updates."""
+        return curve_of(tuple(s for s in eval_steps if s < scanned), min(scanned, n_updates),
+                        tuple(outputs[:-2]), tuple(outputs[-2:]))
+
     last = 0.0
     for i in range(done, chunks):
+        at, end = i * ppo.chunk, min((i + 1) * ppo.chunk, n_updates)  # this chunk's counts, its last update
         if deadline is not None and i > done and time.perf_counter() + last > deadline:
-            scanned = i * ppo.chunk  # counts 0 .. scanned - 1 evaluated, min(scanned, U) updates done
-            so_far = curve_of(tuple(s for s in eval_steps if s < scanned), min(scanned, n_updates),
-                              tuple(outputs[:-2]), tuple(outputs[-2:]))
-            raise PPOStopped(min(scanned, n_updates), n_updates, so_far)
+            raise PPOStopped(min(at, n_updates), n_updates, measured(at))
         t0 = time.perf_counter()
-        at = i * ppo.chunk
         carry, out = compiled(carry, plan.tasks, keys[at:at + ppo.chunk], counts + at)
         out = jax.device_get(out)
         outputs = [np.asarray(o) for o in out] if not outputs else [np.concatenate([a, b]) for a, b in zip(outputs, out)]
@@ -371,11 +374,10 @@ def ppo_curve(run: Run, ppo: PPOConfig, env, eval_env, plan: Plan, rng: jax.Arra
                 np.savez(tmp, fingerprint=fingerprint, chunks_done=i + 1, n_outputs=len(outputs), **leaves,
                          **{f"out_{j}": o for j, o in enumerate(outputs)})
         last = time.perf_counter() - t0
-        success = outputs[-1][at:min(at + ppo.chunk, n_updates)]  # the chunk's updates' rollout success, per task
-        log(f"PPO baseline: chunk {i + 1} of {chunks} (updates {at}-{min(at + ppo.chunk, n_updates)}) in {last:.1f} s"
-            + (f", rollout success {success[-1].mean():.3f} at its last update" if len(success) else ""))
+        log(f"PPO baseline: chunk {i + 1} of {chunks} (updates {at}-{max(at, end)}) in {last:.1f} s"
+            + (f", rollout success {outputs[-1][end - 1].mean():.3f} at its last update" if end > at else ""))
     log("PPO baseline: ran every chunk")
-    return curve_of(eval_steps, n_updates, tuple(outputs[:-2]), tuple(outputs[-2:]))
+    return measured(chunks * ppo.chunk)
 
 
 def ppo_results(curve: Curve, config: EvalConfig, plan: Plan, families: tuple[str, ...]) -> dict:
