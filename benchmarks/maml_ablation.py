@@ -31,7 +31,7 @@ REPO = Path(__file__).resolve().parent.parent
 # config (tests/test_train_config.py checks both).
 SIZE = ["--meta-batch-size", "10", "--episodes-per-task", "4", "--horizon", "150"]
 CHANGES = {
-    "inner": ["--inner-lr", "0.1", "--ppo-epochs", "1"],
+    "inner": ["--inner-lr", "0.1", "--ppo-epochs", "1", "--inner-clip", "0"],
     "outer": ["--outer-step", "trpo"],
     "norm": ["--normalize-obs", "--output-init-scale", "0.01"],
     "baseline": ["--baseline", "linear_std"],
@@ -55,7 +55,7 @@ VARIANTS = {
 ARMS.update(VARIANTS)
 ARM_HELP = {
     "paper": "the seed paper's Table I (train --preset paper)",
-    "inner": "inner step: lr 0.1, one SGD step (ProMP / garage / learn2learn)",
+    "inner": "inner step: lr 0.1, one SGD step on the unclipped surrogate (ProMP / garage / learn2learn)",
     "outer": "outer step: TRPO, KL 0.01, CG through the inner update, line search",
     "norm": "observation standardisation + mean head initialised at 0.01 scale",
     "baseline": "linear baseline on standardised features, ridge 0.1 x samples",

@@ -27,6 +27,9 @@
 # family, 5 fresh-data steps), ML10 with Meta-World's protocol. Set ITERATIONS to the count reached by the
 # call before plus what fits, so that training ends inside the call and the meta-test follows in it
 # (PAPER_ITERATIONS / ML10_ITERATIONS: one run's count, where the two runs stand at different iterations).
+# paper and ml10 were started before the inner surrogate's clip became an option and resume with it (0.1);
+# paper-unclipped is PAPER with today's default (`--inner-clip 0`, RESULTS.md §11 "The inner clip"):
+# ONLY=paper-unclipped runs it alone.
 # SET=table2-ppo (issue 18 item 2's PPO row) trains PPO from scratch for Table II beside the PAPER run's newest
 # checkpoint: 500 updates of 10 x 500-step episodes on PPO_VARIANTS (default 10) of each test family's 30
 # variants, in chunks of PPO_CHUNK (default 25) updates, stopping before BUDGET_S less 40 s and resuming in the
@@ -48,6 +51,7 @@ case "${SET:-$impl}" in
   table2) root=gpu-table2 runs=(
   "$job runs/gpu-table2/paper $train_budget '--variants 30 --adapt-steps 5 --no-baseline --impl warp --seed 0' --task-set PAPER $scale --iterations ${PAPER_ITERATIONS:-${ITERATIONS:-1000}}"
   "$job runs/gpu-table2/ml10 $train_budget '--protocol metaworld --no-baseline --impl warp --seed 0' --task-set ML10 $scale --iterations ${ML10_ITERATIONS:-${ITERATIONS:-1000}}"
+  "$job runs/gpu-table2/paper-unclipped $train_budget '--variants 30 --adapt-steps 5 --no-baseline --impl warp --seed 0' --task-set PAPER $scale --iterations ${PAPER_ITERATIONS:-${ITERATIONS:-1000}}"
   ) ;;
   table2-ppo) root=gpu-table2
   ppo_dir=runs/gpu-table2/paper/eval-ppo ppo_budget=$((${BUDGET_S:-540} - 40))

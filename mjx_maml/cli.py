@@ -18,7 +18,7 @@ import dataclasses
 import json
 import sys
 import textwrap
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -121,11 +121,12 @@ def option_value(argv: list[str], name: str) -> str | None:
     return value
 
 
-def with_saved_options(config: Config, path: Path, per_call: tuple[str, ...], key: str | None = None) -> Config:
+def with_saved_options(config: Config, path: Path, per_call: tuple[str, ...], key: str | None = None,
+                       upgrade: Callable[[dict], dict] | None = None) -> Config:
     """`config` (a frozen dataclass of a command line) with every field but those of `per_call` set to
-    the value saved in the JSON file at `path` (or in its entry `key`): a resume's defaults; nested
-    dataclasses field by field, JSON lists back to tuples, strings of Path fields to paths. Saved
-    fields the dataclass no longer has are left out.
+    the value saved in the JSON file at `path` (or in its entry `key`), read through `upgrade` if given
+    (e.g. `runs.upgraded`): a resume's defaults; nested dataclasses field by field, JSON lists back to
+    tuples, strings of Path fields to paths. Saved fields the dataclass no longer has are left out.
 
     Raises:
       ValueError: a file that is not such a JSON object, naming it.
@@ -144,6 +145,7 @@ def with_saved_options(config: Config, path: Path, per_call: tuple[str, ...], ke
 
     try:
         saved = json.loads(Path(path).read_text())
+        saved = upgrade(saved) if upgrade else saved
         return replaced(config, saved if key is None else saved[key], per_call)
     except (OSError, json.JSONDecodeError, AttributeError, TypeError, KeyError) as err:
         raise ValueError(f"--resume: {path} does not hold the saved options of a run ({err!r})") from err

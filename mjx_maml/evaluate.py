@@ -335,7 +335,7 @@ def ppo_curve(run: Run, ppo: PPOConfig, env, eval_env, plan: Plan, rng: jax.Arra
     outputs, done = [], 0
     if progress is not None and progress.exists():
         with np.load(progress) as saved:
-            if str(saved["fingerprint"]) != fingerprint:
+            if not same_settings(str(saved["fingerprint"]), fingerprint):
                 log(f"PPO baseline: {progress} holds another evaluation's progress; starting from update 0")
             else:
                 done = int(saved["chunks_done"])
@@ -443,7 +443,7 @@ def reused_baseline(path: Path, result: dict) -> dict:
     except (OSError, json.JSONDecodeError, KeyError, TypeError) as err:
         raise ValueError(f"--baseline-from {path}: not an eval.json with PPO results ({err!r})") from err
     algorithm = result["run"]["algorithm"]
-    run = {"algorithm": "maml", **run}  # eval.json files from before the algorithm registry
+    run = runs.upgraded({"algorithm": "maml", **run})  # eval.json files from before the algorithm registry
     # eval.json files from before PPOConfig's epochs and clip ran PPO with the run's
     earlier_ppo = {"epochs": run.get(algorithm, {}).get("ppo_epochs"), "clip": run.get(algorithm, {}).get("clip"),
                    "chunk": 0, **config["ppo"]}  # and before PPOConfig.chunk (one call)
@@ -465,9 +465,19 @@ COMPUTED = ("complete", "wall_clock", "maml", "ppo", "ppo_progress", "ppo_reused
 
 
 def settings_view(result: dict) -> dict:
-    """eval.json's settings: all but what it computed and the call's own config entries."""
+    """eval.json's settings: all but what it computed and the call's own config entries, the run's
+    settings `runs.upgraded` (an evaluation saved before a run setting existed reads as the run it measured)."""
     view = {k: v for k, v in result.items() if k not in COMPUTED}
-    return {**view, "config": {k: v for k, v in result["config"].items() if k not in PER_CALL_CONFIG}}
+    return {**view, "run": runs.upgraded(result["run"]),
+            "config": {k: v for k, v in result["config"].items() if k not in PER_CALL_CONFIG}}
+
+
+def same_settings(fingerprint: str, now: str) -> bool:
+    """Whether a PPO progress file's `fingerprint` (a `settings_view` as JSON) names the settings `now`."""
+    try:
+        return settings_view(json.loads(fingerprint)) == json.loads(now)
+    except (json.JSONDecodeError, TypeError, KeyError, AttributeError):
+        return fingerprint == now
 
 
 def resumed_result(out_dir: Path, result: dict) -> dict:

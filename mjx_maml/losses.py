@@ -33,18 +33,18 @@ def dice_objective(logp_new: jax.Array, logp_old: jax.Array, adv: jax.Array) -> 
 def inner_objective(
     estimator: Estimator, logp_new: jax.Array, logp_old: jax.Array, adv: jax.Array, clip: float
 ) -> jax.Array:
-    """The adaptation objective of one task.
+    """The adaptation objective of one task; `clip` 0: unclipped.
 
-    - lvc: ProMP's low-variance curvature ratio exp(logp_new - sg(logp_old)), clipped.
+    - lvc: ProMP's low-variance curvature ratio exp(logp_new - sg(logp_old)), clipped at `clip`.
     - naive: the likelihood-ratio surrogate through the linearised ratio 1 + logp_new - sg(logp_old),
-      clipped (its first gradient is the policy gradient, its Hessian lacks the score outer product).
-    - dice: `dice_objective`, unclipped.
+      clipped at `clip` (its first gradient is the policy gradient, its Hessian lacks the score outer
+      product).
+    - dice: `dice_objective`, never clipped.
     """
     log_ratio = logp_new - jax.lax.stop_gradient(logp_old)
-    if estimator == "lvc":
-        return clipped_surrogate(jnp.exp(log_ratio), adv, clip)
-    if estimator == "naive":
-        return clipped_surrogate(1.0 + log_ratio, adv, clip)
+    ratio = {"lvc": jnp.exp(log_ratio), "naive": 1.0 + log_ratio}.get(estimator)
+    if ratio is not None:
+        return clipped_surrogate(ratio, adv, clip) if clip else jnp.mean(ratio * adv)
     if estimator == "dice":
         return dice_objective(logp_new, logp_old, adv)
     raise ValueError(f"unknown estimator {estimator!r}; allowed: {ESTIMATORS}")

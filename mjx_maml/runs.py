@@ -7,14 +7,16 @@ one) into the learner's state template. An unreadable newest checkpoint is refus
 newest readable one (an evaluation states which checkpoint it measured; it never falls back silently).
 
 `read_config` is plain Python (checks before JAX starts); `load_run` imports the heavy modules.
+A config.json saved before a setting existed is read with the value that run had (`upgraded`).
 """
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import json
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 from mjx_maml.extensions import import_modules
 
@@ -48,13 +50,35 @@ class Run:
         return self.dir / "metrics.jsonl"
 
 
+# Settings added to an algorithm's config after runs were saved: (settings key, field) -> the value a
+# run saved before the field existed ran with, from its saved settings, so that a resume continues and
+# an evaluation adapts such a run as it was trained.
+ADDED_SETTINGS: dict[tuple[str, str], Callable[[dict], Any]] = {
+    ("maml", "inner_clip"): lambda maml: maml["clip"],  # the inner surrogate was clipped at `clip`
+}
+
+
+def upgraded(saved: dict) -> dict:
+    """A copy of `saved` (a config.json's dict) with each of `ADDED_SETTINGS` it lacks filled in (those
+    whose source setting is missing too are left to the config's default)."""
+    saved = copy.deepcopy(saved)
+    for (key, field), before in ADDED_SETTINGS.items():
+        settings = saved.get(key)
+        if isinstance(settings, dict) and field not in settings:
+            try:
+                settings[field] = before(settings)
+            except KeyError:
+                pass
+    return saved
+
+
 def config_from_json(config_type: type, saved: dict) -> Any:
     """An algorithm config dataclass from its JSON dict (lists back to tuples)."""
     return config_type(**{k: tuple(v) if isinstance(v, list) else v for k, v in saved.items()})
 
 
 def read_config(run_dir: Path) -> dict:
-    """The run's config.json.
+    """The run's config.json (`upgraded`).
 
     Raises:
       ValueError: naming the run dir or config file that is missing or unreadable.
@@ -70,7 +94,7 @@ def read_config(run_dir: Path) -> dict:
         raise ValueError(f"run dir {run_dir} holds no run: {config_path} is missing") from err
     except (json.JSONDecodeError, KeyError, TypeError) as err:
         raise ValueError(f"{config_path} is not a training run's config.json: {err!r}") from err
-    return saved
+    return upgraded(saved)
 
 
 def load_run(run_dir: Path, step: int = 0, impl: str = "jax", mixed_step: str = "per-family") -> Run:

@@ -46,7 +46,7 @@ from typing import Any, Literal
 
 import tyro
 
-from mjx_maml import cli
+from mjx_maml import cli, runs
 from mjx_maml.agents.maml_config import PRESETS, MAMLConfig
 from mjx_maml.checkpoint import finalised_steps
 from mjx_maml.extensions import import_modules
@@ -300,7 +300,7 @@ def check_run_dir(config: TrainConfig) -> int | None:
     if config.resume:
         if not config_path.exists():
             raise ValueError(f"--resume: no run in {out} ({config_path} is missing)")
-        check_resumable(json.loads(config_path.read_text()), config)
+        check_resumable(runs.upgraded(json.loads(config_path.read_text())), config)
         steps = finalised_steps(out / "checkpoints")
         if steps and steps[0] >= config.iterations:
             return steps[0]
@@ -523,7 +523,7 @@ def parse_args(argv: list[str]) -> TrainConfig:
     default = preset_config(preset)
     saved = Path(cli.option_value(rest, "--out-dir") or default.out_dir) / "config.json"  # none: check_run_dir names it
     if "--resume" in rest and len(rest) == len(argv) and saved.is_file():  # a resume that names no preset
-        default = cli.with_saved_options(default, saved, PER_CALL_FIELDS)
+        default = cli.with_saved_options(default, saved, PER_CALL_FIELDS, upgrade=runs.upgraded)
     return tyro.cli(TrainConfig, args=rest, default=default, prog="python -m mjx_maml.train",
                     description=DESCRIPTION, config=(tyro.conf.OmitArgPrefixes,))
 

@@ -187,6 +187,30 @@ def test_a_chunked_baseline_stops_at_its_time_budget_and_resumes_bit_for_bit(run
         ["--run-dir", str(run_dir), "--out-dir", str(tmp_path / "none"), *chunked, "--resume"], capsys)
 
 
+def test_an_evaluation_saved_before_a_run_setting_existed_is_resumed(evaluated, tmp_path):
+    """eval.json and PPO progress written before `maml.inner_clip` existed (runs then clipped the inner
+    surrogate at `clip`) name the settings of an evaluation of that run now, which has inner_clip = clip
+    (`runs.upgraded`); not those of a run with another inner clip."""
+    import copy
+
+    now = copy.deepcopy(evaluated[1])
+    clip = now["run"]["maml"]["clip"]
+    now["run"]["maml"]["inner_clip"] = clip
+    old = copy.deepcopy(now)
+    del old["run"]["maml"]["inner_clip"]
+    old_view = evaluate.settings_view(old)
+    del old_view["run"]["maml"]["inner_clip"]  # the fingerprint as it was written
+    fingerprint = json.dumps(old_view, sort_keys=True)
+    assert evaluate.same_settings(fingerprint, json.dumps(evaluate.settings_view(now), sort_keys=True))
+    other = copy.deepcopy(now)
+    other["run"]["maml"]["inner_clip"] = 0.0
+    assert not evaluate.same_settings(fingerprint, json.dumps(evaluate.settings_view(other), sort_keys=True))
+    (tmp_path / "eval.json").write_text(json.dumps(old))
+    assert evaluate.resumed_result(tmp_path, now) == old
+    with pytest.raises(ValueError, match=rf"run\.maml\.inner_clip: saved {clip}, now 0\.0"):
+        evaluate.resumed_result(tmp_path, other)
+
+
 def test_run_dir_without_metrics_is_evaluated(run_dir, tmp_path):
     """A run dir holding only config.json and checkpoints/ (copied without its metrics.jsonl) is
     evaluated in full; Fig. 4, with neither training metrics nor a baseline to draw, is left out."""

@@ -154,6 +154,24 @@ def test_inner_hessians_lvc_has_score_outer_product_naive_does_not():
     np.testing.assert_allclose(naive, naive_expected, rtol=1e-4, atol=1e-6)
 
 
+@pytest.mark.parametrize("estimator", ["lvc", "naive"])
+def test_the_inner_clip_changes_the_inner_objective_only_away_from_theta(estimator):
+    """At theta (ratio 1) the clipped and unclipped (`clip` 0) inner objectives have the same value,
+    gradient and Hessian, so one inner step and its meta-gradient at theta do not depend on the clip;
+    away from theta the unclipped one is the plain likelihood-ratio surrogate and the clipped one differs."""
+    theta, logp, adv = tiny_problem()
+    logp_theta = sg(logp(theta))
+    ratio = {"lvc": lambda p: jnp.exp(logp(p) - logp_theta), "naive": lambda p: 1.0 + logp(p) - logp_theta}[estimator]
+    objective = lambda clip: lambda p: losses.inner_objective(estimator, logp(p), logp_theta, adv, clip)  # noqa: E731
+    for derivative in (lambda f: f, jax.grad, jax.hessian):
+        np.testing.assert_allclose(jax.jit(derivative(objective(0.0)))(theta), jax.jit(derivative(objective(0.1)))(theta),
+                                   rtol=1e-6, atol=1e-8)
+    away = theta + 0.5
+    assert float(jnp.abs(ratio(away) - 1.0).max()) > 0.1  # some samples outside the clip range
+    np.testing.assert_allclose(objective(0.0)(away), jnp.mean(ratio(away) * adv), rtol=1e-6)
+    assert abs(float(objective(0.0)(away) - objective(0.1)(away))) > 1e-3
+
+
 def magic(x):
     """DiCE's magic box: value 1, derivatives of exp(x)."""
     return jnp.exp(x - sg(x))

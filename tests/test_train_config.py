@@ -210,6 +210,24 @@ def test_a_resume_takes_every_option_it_is_not_given_from_the_saved_run(tmp_path
         parse_args(["--out-dir", str(tmp_path), "--resume"])
 
 
+def test_a_run_saved_before_a_setting_existed_resumes_and_evaluates_as_it_was_trained(tmp_path):
+    """A config.json without `maml.inner_clip` (saved when the inner surrogate was clipped at `clip`)
+    resumes with inner_clip = its clip, which check_resumable accepts, and evaluation reads it so."""
+    from mjx_maml import runs
+    from mjx_maml.train import check_resumable, config_json, parse_args
+
+    started = parse_args(["--task-set", "ML1:reach-v3", "--clip", "0.2", "--out-dir", str(tmp_path)])
+    saved = config_json(started)
+    del saved["maml"]["inner_clip"]
+    (tmp_path / "config.json").write_text(json.dumps(saved))
+    resumed = parse_args(["--out-dir", str(tmp_path), "--resume"])
+    assert (resumed.maml.inner_clip, resumed.maml.clip) == (0.2, 0.2)
+    check_resumable(runs.upgraded(saved), resumed)
+    assert runs.read_config(tmp_path)["maml"]["inner_clip"] == 0.2
+    with pytest.raises(ValueError, match=r"maml\.inner_clip: saved 0\.2, now 0\.0$"):
+        check_resumable(runs.upgraded(saved), parse_args(["--out-dir", str(tmp_path), "--resume", "--inner-clip", "0"]))
+
+
 def test_the_ablations_all_arm_is_the_default_config():
     """benchmarks/maml_ablation.py's "all" arm (every change on top of --preset paper, at the default
     run size) trains exactly what `python -m mjx_maml.train` trains."""

@@ -18,7 +18,8 @@ each a method that benchmarks and tests can call on its own. With K = `adapt_ste
      the next iteration), and the diagnostics are computed (`metrics`).
 
 Each inner step's surrogate keeps its data's sampling log-probs as the ratio's denominator, as
-ProMP's and garage's MAML do.
+ProMP's and garage's MAML do, and is unclipped unless `inner_clip` is set (the `paper` preset's
+PPO inner epochs clip it at 0.1).
 
 Scale-out: the meta-batch is split over the devices of a 1-D `jax.sharding.Mesh` (axis
 `sharding.BATCH_AXIS`) with `jax.shard_map`: every device gets `meta_batch_size / n_devices` tasks of
@@ -129,12 +130,12 @@ class MAMLLearner:
 
     def inner_update(self, policy: Policy, inner_lrs: Any, step_scale: float = 1.0) -> tuple[Update, Any]:
         """(one inner update of one task, `params -> opt_state` of it): `ppo_epochs` steps on the
-        estimator's clipped surrogate, of SGD at `inner_lr`, Meta-SGD at `inner_lrs` or KL-targeted;
-        the SGD step sizes times `step_scale` (`adapter`'s meta-test ablation)."""
+        estimator's surrogate (clipped at `inner_clip`), of SGD at `inner_lr`, Meta-SGD at `inner_lrs`
+        or KL-targeted; the SGD step sizes times `step_scale` (`adapter`'s meta-test ablation)."""
         c = self.config
 
         def objective(new, old, adv):
-            return losses.inner_objective(c.estimator, new, old, adv, c.clip)
+            return losses.inner_objective(c.estimator, new, old, adv, c.inner_clip)
 
         if c.inner_step == "kl":
             return make_kl_update(policy, objective, c.ppo_epochs, c.inner_kl_target), lambda params: ()
@@ -326,7 +327,7 @@ class MAMLLearner:
 
         def inner_grad(traj, adv):
             def loss(p):
-                return -losses.inner_objective(c.estimator, policy.log_prob(p, traj.obs, traj.action), traj.logp, adv, c.clip)
+                return -losses.inner_objective(c.estimator, policy.log_prob(p, traj.obs, traj.action), traj.logp, adv, c.inner_clip)
 
             return optax.tree.norm(jax.grad(loss)(theta))
 

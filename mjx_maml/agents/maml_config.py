@@ -59,7 +59,14 @@ class MAMLConfig:
       estimator: inner-loss estimator, one of lvc, naive, dice (see `losses`).
       first_order: drop the inner update's Jacobian from the meta-gradient (first-order MAML: the
         outer gradient is taken at phi as if phi did not depend on theta).
-      clip: PPO ratio clip of the inner and the "ppo" outer surrogate.
+      inner_clip: PPO ratio clip of the inner surrogate, the ratio taken to the policy that sampled
+        the task's data (0: unclipped, as ProMP's LVC objective and garage's MAML-TRPO). An inner
+        update starts where that ratio is 1, so with `ppo_epochs` 1 the clip changes neither the
+        update nor the meta-gradient at theta; it makes the adapted policy a clipped, kinked function
+        of theta, which the outer step meets away from theta (TRPO's line search, the "ppo" step's
+        later epochs): clipped at 0.1, TRPO's line search rejected ~6 of its tries every iteration for
+        the KL bound and took ~1/4 of the step (benchmarks/RESULTS.md §11, "The inner clip").
+      clip: PPO ratio clip of the "ppo" outer surrogate.
 
     Outer step (meta-update):
       outer_step: "ppo" (`outer_epochs` Adam steps at `outer_lr` on the clipped post-adaptation
@@ -109,6 +116,7 @@ class MAMLConfig:
     learn_inner_lr: bool = False
     estimator: Estimator = "lvc"
     first_order: bool = False
+    inner_clip: float = 0.0
     clip: float = 0.1
     outer_step: OuterStep = "trpo"
     outer_lr: float = 0.01
@@ -140,7 +148,7 @@ class MAMLConfig:
         for name in ("inner_lr", "outer_lr", "clip", "output_init_scale", "inner_kl_target", "outer_max_kl", "baseline_ridge"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0; got {getattr(self, name)!r}")
-        for name in ("outer_kl_stop", "cg_damping", "success_bonus"):
+        for name in ("inner_clip", "outer_kl_stop", "cg_damping", "success_bonus"):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"{name} must be >= 0; got {getattr(self, name)!r}")
         if not 0.0 < self.line_search_ratio < 1.0:
@@ -184,7 +192,7 @@ class MAMLConfig:
 PAPER_SETTINGS = dict(
     hidden_sizes=(100, 100), init_log_std=0.0, output_init_scale=1.0, normalize_obs=False, adapt_steps=1,
     ppo_epochs=3, inner_lr=0.01, inner_step="sgd", learn_inner_lr=False, estimator="lvc", first_order=False,
-    clip=0.1, outer_step="ppo", outer_lr=0.01, outer_epochs=1, outer_kl_stop=0.0, baseline="linear",
+    inner_clip=0.1, clip=0.1, outer_step="ppo", outer_lr=0.01, outer_epochs=1, outer_kl_stop=0.0, baseline="linear",
     baseline_holdout=False, success_bonus=0.0,
 )
 _P, _H = PAPER_SETTINGS, PAPER_SETTINGS["hidden_sizes"]
