@@ -42,8 +42,8 @@ def inner_objective(
     - dice: `dice_objective`, never clipped.
     """
     log_ratio = logp_new - jax.lax.stop_gradient(logp_old)
-    ratio = {"lvc": jnp.exp(log_ratio), "naive": 1.0 + log_ratio}.get(estimator)
-    if ratio is not None:
+    if estimator in ("lvc", "naive"):
+        ratio = jnp.exp(log_ratio) if estimator == "lvc" else 1.0 + log_ratio
         return clipped_surrogate(ratio, adv, clip) if clip else jnp.mean(ratio * adv)
     if estimator == "dice":
         return dice_objective(logp_new, logp_old, adv)

@@ -300,7 +300,7 @@ def check_run_dir(config: TrainConfig) -> int | None:
     if config.resume:
         if not config_path.exists():
             raise ValueError(f"--resume: no run in {out} ({config_path} is missing)")
-        check_resumable(runs.upgraded(json.loads(config_path.read_text())), config)
+        check_resumable(runs.read_config(out), config)
         steps = finalised_steps(out / "checkpoints")
         if steps and steps[0] >= config.iterations:
             return steps[0]
@@ -360,7 +360,7 @@ def train(config: TrainConfig) -> Path:
     mesh = device_mesh(config.devices or None)
     n_devices = mesh.devices.size
     if config.resume:
-        config = with_saved_choices(config, json.loads(config_path.read_text()))
+        config = with_saved_choices(config, runs.read_config(config.out_dir))
     task_set = envs.task_sets.get(config.task_set, config.seed, impl=config.impl, mixed_step=config.mixed_step)
     config = dataclasses.replace(config, impl=envs.task_sets.impl_of(task_set),  # "auto" resolved, for config.json
                                  mixed_step=envs.task_sets.mixed_step_of(task_set))

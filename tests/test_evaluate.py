@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import json
 import math
@@ -191,8 +192,6 @@ def test_an_evaluation_saved_before_a_run_setting_existed_is_resumed(evaluated, 
     """eval.json and PPO progress written before `maml.inner_clip` existed (runs then clipped the inner
     surrogate at `clip`) name the settings of an evaluation of that run now, which has inner_clip = clip
     (`runs.upgraded`); not those of a run with another inner clip."""
-    import copy
-
     now = copy.deepcopy(evaluated[1])
     clip = now["run"]["maml"]["clip"]
     now["run"]["maml"]["inner_clip"] = clip
