@@ -34,7 +34,9 @@
 # checkpoint: 500 updates of 10 x 500-step episodes on PPO_VARIANTS (default 10) of each test family's 30
 # variants, in chunks of PPO_CHUNK (default 25) updates, stopping before BUDGET_S less 40 s and resuming in the
 # next call (`python -m mjx_maml.evaluate ... --ppo.chunk --time-budget [--resume]`), into
-# runs/gpu-table2/paper/eval-ppo; call it until that eval.json says "complete": true.
+# runs/gpu-table2/paper/eval-ppo; call it until that eval.json says "complete": true. It is SET=table2's
+# ONLY=paper/eval-ppo (its --run-dir= keeps ONLY=paper to the training run), so
+# `SET=table2 ONLY="paper/eval-ppo paper-unclipped"` runs it beside a training run.
 # runs/ is git-ignored: to resume in a later session, commit the handed-back $OUT/runs-gpu-table2.tgz as
 # benchmarks/results/gpu_table2_run/runs-gpu-table2.tgz (RESULTS.md §10): a call that finds no runs/gpu-table2
 # (a fresh machine or checkout) unpacks it first and resumes from its checkpoints.
@@ -48,16 +50,17 @@ wide="--imports examples.wide_goals ${reach/ML1:reach-v3/ML1W:reach-v3}"  # ML1'
 scale="--meta-batch-size ${TASKS_PER_FAMILY:-10} --episodes-per-task 10 --horizon 500 --checkpoint-every 5 --impl warp --mixed-step union"
 push="--task-set ML1:push-v3 --meta-batch-size 20 --episodes-per-task 10 --iterations 80 --checkpoint-every 5 --impl $impl"
 case "${SET:-$impl}" in
-  table2) root=gpu-table2 runs=(
+  table2|table2-ppo) root=gpu-table2
+  ppo_dir=runs/gpu-table2/paper/eval-ppo ppo_budget=$((${BUDGET_S:-540} - 40))
+  [ "$SET" = table2-ppo ] && ONLY=${ONLY:-paper/eval-ppo}
+  runs=(
+  "r=; [ -f $ppo_dir/eval.json ] && r=--resume; python3 -m mjx_maml.evaluate --run-dir=runs/gpu-table2/paper \
+--out-dir $ppo_dir --variants 30 --adapt-steps 5 --impl warp --seed 0 --ppo.variants ${PPO_VARIANTS:-10} \
+--ppo.chunk ${PPO_CHUNK:-25} --time-budget $ppo_budget \$r 2>&1 | tee -a runs/gpu-table2/paper/job.log"
   "$job runs/gpu-table2/paper $train_budget '--variants 30 --adapt-steps 5 --no-baseline --impl warp --seed 0' --task-set PAPER $scale --iterations ${PAPER_ITERATIONS:-${ITERATIONS:-1000}}"
   "$job runs/gpu-table2/ml10 $train_budget '--protocol metaworld --no-baseline --impl warp --seed 0' --task-set ML10 $scale --iterations ${ML10_ITERATIONS:-${ITERATIONS:-1000}}"
   "$job runs/gpu-table2/paper-unclipped $train_budget '--variants 30 --adapt-steps 5 --no-baseline --impl warp --seed 0' --task-set PAPER $scale --iterations ${PAPER_ITERATIONS:-${ITERATIONS:-1000}}"
   ) ;;
-  table2-ppo) root=gpu-table2
-  ppo_dir=runs/gpu-table2/paper/eval-ppo ppo_budget=$((${BUDGET_S:-540} - 40))
-  runs=("r=; [ -f $ppo_dir/eval.json ] && r=--resume; python3 -m mjx_maml.evaluate --run-dir runs/gpu-table2/paper \
---out-dir $ppo_dir --variants 30 --adapt-steps 5 --impl warp --seed 0 --ppo.variants ${PPO_VARIANTS:-10} \
---ppo.chunk ${PPO_CHUNK:-25} --time-budget $ppo_budget \$r 2>&1 | tee -a runs/gpu-table2/paper/job.log") ;;
   jax) root=gpu runs=(
   "$job runs/gpu/reach-mb40-e20 $train_budget '$(test50 0)' $reach --meta-batch-size 40"
   "$job runs/gpu/reach-mb20-e40 $train_budget '$(test50 0)' $reach --episodes-per-task 40"
