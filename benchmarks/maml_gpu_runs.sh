@@ -35,8 +35,9 @@
 # variants, in chunks of PPO_CHUNK (default 25) updates, stopping before BUDGET_S less 40 s and resuming in the
 # next call (`python -m mjx_maml.evaluate ... --ppo.chunk --time-budget [--resume]`), into
 # runs/gpu-table2/paper/eval-ppo; call it until that eval.json says "complete": true. It is SET=table2's
-# ONLY=paper/eval-ppo (its --run-dir= keeps ONLY=paper to the training run), so
-# `SET=table2 ONLY="paper/eval-ppo paper-unclipped"` runs it beside a training run.
+# ONLY=paper/eval-ppo (its --run-dir= keeps ONLY=paper to the training run). `SET=table2 ONLY="paper/eval-ppo
+# paper-unclipped"` runs it beside a training run, but on one GPU the two take turns (RESULTS.md §10, twenty-fifth
+# session: 326 s a PPO chunk instead of 124-134, 20 s a training iteration instead of 10.3): run them one at a time.
 # runs/ is git-ignored: to resume in a later session, commit the handed-back $OUT/runs-gpu-table2.tgz as
 # benchmarks/results/gpu_table2_run/runs-gpu-table2.tgz (RESULTS.md §10): a call that finds no runs/gpu-table2
 # (a fresh machine or checkout) unpacks it first and resumes from its checkpoints.
