@@ -29,7 +29,9 @@
 # (PAPER_ITERATIONS / ML10_ITERATIONS: one run's count, where the two runs stand at different iterations).
 # paper and ml10 were started before the inner surrogate's clip became an option and resume with it (0.1);
 # paper-unclipped is PAPER with today's default (`--inner-clip 0`, RESULTS.md §11 "The inner clip"):
-# ONLY=paper-unclipped runs it alone.
+# ONLY=paper-unclipped runs it alone. paper-cap is paper-unclipped with each inner step capped at KL INNER_MAX_KL
+# (default 0.3, `--inner-max-kl`): unclipped, the inner step grew to KL 1.3 (6.6 at the worst task) by 95
+# iterations and overshot sweep-into's 100 % before adaptation (RESULTS.md §10, twenty-fifth session).
 # SET=table2-ppo (issue 18 item 2's PPO row) trains PPO from scratch for Table II beside the PAPER run's newest
 # checkpoint: 500 updates of 10 x 500-step episodes on PPO_VARIANTS (default 10) of each test family's 30
 # variants, in chunks of PPO_CHUNK (default 25) updates, stopping before BUDGET_S less 40 s and resuming in the
@@ -61,6 +63,7 @@ case "${SET:-$impl}" in
   "$job runs/gpu-table2/paper $train_budget '--variants 30 --adapt-steps 5 --no-baseline --impl warp --seed 0' --task-set PAPER $scale --iterations ${PAPER_ITERATIONS:-${ITERATIONS:-1000}}"
   "$job runs/gpu-table2/ml10 $train_budget '--protocol metaworld --no-baseline --impl warp --seed 0' --task-set ML10 $scale --iterations ${ML10_ITERATIONS:-${ITERATIONS:-1000}}"
   "$job runs/gpu-table2/paper-unclipped $train_budget '--variants 30 --adapt-steps 5 --no-baseline --impl warp --seed 0' --task-set PAPER $scale --iterations ${PAPER_ITERATIONS:-${ITERATIONS:-1000}}"
+  "$job runs/gpu-table2/paper-cap $train_budget '--variants 30 --adapt-steps 5 --no-baseline --impl warp --seed 0' --task-set PAPER $scale --inner-max-kl ${INNER_MAX_KL:-0.3} --iterations ${PAPER_ITERATIONS:-${ITERATIONS:-1000}}"
   ) ;;
   jax) root=gpu runs=(
   "$job runs/gpu/reach-mb40-e20 $train_budget '$(test50 0)' $reach --meta-batch-size 40"

@@ -109,6 +109,9 @@ class EvalConfig:
       inner_lr_scale: the meta-learner's adaptation steps at this multiple of the run's step sizes
         (its inner_lr, or its learned or CAVIA step sizes; SGD inner steps only): an ablation of
         the step's length at meta-test (1: the run's).
+      inner_max_kl: the meta-learner's adaptation steps each shortened to this KL where they would
+        move the policy further (as `MAMLConfig.inner_max_kl`; 0: uncapped; None: the run's; SGD
+        inner steps only): an ablation of the step's length at meta-test.
       time_budget: wall-clock seconds for this call (0: none), counted from its start: the PPO
         baseline, run in chunks (`ppo.chunk`), starts no chunk that would end past it, and the call
         stops with eval.json holding the meta-learner's results (`"complete": false`) and the
@@ -138,6 +141,7 @@ class EvalConfig:
     baseline_from: Path | None = None
     compile_cache: str = "default"
     inner_lr_scale: float = 1.0
+    inner_max_kl: float | None = None
     impl: Literal[cli.IMPL_CHOICES] = "auto"
     mixed_step: Literal[cli.MIXED_STEP_CHOICES] = "auto"
     time_budget: float = 0.0
@@ -169,6 +173,8 @@ class EvalConfig:
             raise ValueError(f"mixed_step must be one of {', '.join(map(repr, cli.MIXED_STEP_CHOICES))}; got {self.mixed_step!r}")
         if not self.inner_lr_scale > 0:
             raise ValueError(f"inner_lr_scale must be > 0 (1: the run's); got {self.inner_lr_scale!r}")
+        if self.inner_max_kl is not None and not self.inner_max_kl >= 0:
+            raise ValueError(f"inner_max_kl must be >= 0 (0: uncapped); got {self.inner_max_kl!r}")
         if self.ppo.variants and self.protocol != "variants":
             raise ValueError(f"ppo.variants must be 0 under {self.protocol!r}; got {self.ppo.variants}")
         if self.split != "test" and self.protocol == "metaworld":
@@ -235,30 +241,37 @@ def run_jitted(label: str, fn: Callable, args: tuple, log: Log = _quiet) -> Any:
     return result
 
 
-def scaled_adapter(run: Run, step_scale: float):
-    """The run's adapter, its steps `step_scale` times as long (a learner's `adapter(state,
-    step_scale=...)`; 1: `adapter(state)`, which every learner has).
+def scaled_adapter(run: Run, step_scale: float, max_kl: float | None = None):
+    """The run's adapter, its steps `step_scale` times as long and capped at KL `max_kl` (a learner's
+    `adapter(state, step_scale=..., max_kl=...)`; 1 and None: `adapter(state)`, which every learner has).
 
     Raises:
-      ValueError: if the learner's adapter takes no step scale, or refuses this one.
+      ValueError: if the learner's adapter takes no step scale or cap, or refuses this one.
     """
-    if step_scale == 1.0:
-        return run.learner.adapter(run.state)
-    if "step_scale" not in inspect.signature(run.learner.adapter).parameters:
-        raise ValueError(f"inner_lr_scale {step_scale}: the {run.algorithm!r} learner's adapter takes no step scale")
-    return run.learner.adapter(run.state, step_scale=step_scale)
+    asked = {}
+    if step_scale != 1.0:
+        asked["step_scale"] = step_scale
+    if max_kl is not None:
+        asked["max_kl"] = max_kl
+    option = {"step_scale": "inner_lr_scale", "max_kl": "inner_max_kl"}
+    takes = inspect.signature(run.learner.adapter).parameters
+    for name, value in asked.items():
+        if name not in takes:
+            raise ValueError(f"{option[name]} {value}: the {run.algorithm!r} learner's adapter takes no {name}")
+    return run.learner.adapter(run.state, **asked)
 
 
 def maml_curve(run: Run, env, eval_env, plan: Plan, rng: jax.Array, eval_steps: tuple[int, ...] | None = None,
-               log: Log = _quiet, step_scale: float = 1.0) -> Curve:
+               log: Log = _quiet, step_scale: float = 1.0, max_kl: float | None = None) -> Curve:
     """The meta-learner's adaptation on every test task: `plan.updates` fresh-data updates of theta,
     evaluated after each count in `eval_steps` (default 0..K), the steps `step_scale` times the
-    run's length (`EvalConfig.inner_lr_scale`; 1: the learner's adapter as it is)."""
+    run's length and capped at KL `max_kl` (`EvalConfig.inner_lr_scale`, `inner_max_kl`; 1 and
+    None: the learner's adapter as it is)."""
     import jax
 
     from mjx_maml.adaptation import update_curve
 
-    adapter = scaled_adapter(run, step_scale)
+    adapter = scaled_adapter(run, step_scale, max_kl)
     n = jax.tree.leaves(plan.tasks)[0].shape[0]
     theta = per_task(adapter.params, n)
 
@@ -461,15 +474,19 @@ def reused_baseline(path: Path, result: dict) -> dict:
 
 # What may differ between an evaluation and its --resume: the call's own settings, and what it computes.
 PER_CALL_CONFIG = ("out_dir", "time_budget", "resume", "compile_cache")
+# EvalConfig fields added after evaluations were saved -> the value such an evaluation ran with.
+ADDED_CONFIG = {"inner_max_kl": None}
 COMPUTED = ("complete", "wall_clock", "maml", "ppo", "ppo_progress", "ppo_reused_from")
 
 
 def settings_view(result: dict) -> dict:
     """eval.json's settings: all but what it computed and the call's own config entries, the run's
-    settings `runs.upgraded` (an evaluation saved before a run setting existed reads as the run it measured)."""
+    settings `runs.upgraded` and the config's `ADDED_CONFIG` filled in (an evaluation saved before a
+    setting existed reads as the one it was)."""
     view = {k: v for k, v in result.items() if k not in COMPUTED}
+    config = {**ADDED_CONFIG, **result["config"]}
     return {**view, "run": runs.upgraded(result["run"]),
-            "config": {k: v for k, v in result["config"].items() if k not in PER_CALL_CONFIG}}
+            "config": {k: v for k, v in config.items() if k not in PER_CALL_CONFIG}}
 
 
 def same_settings(fingerprint: str, now: str) -> bool:
@@ -581,7 +598,8 @@ def evaluate(config: EvalConfig, log: Log = _quiet) -> dict:
         log(f"resuming the evaluation in {out_dir}: the {run.algorithm} results of its eval.json are kept")
     else:
         t0 = time.perf_counter()
-        maml = maml_curve(run, env, eval_env, plan, maml_rng, tuple(config.steps), log, config.inner_lr_scale)
+        maml = maml_curve(run, env, eval_env, plan, maml_rng, tuple(config.steps), log, config.inner_lr_scale,
+                          config.inner_max_kl)
         timings["maml_s"] = time.perf_counter() - t0
         result["maml"] = method_results(maml, config.steps, families, config)
         result["maml"]["per_variant"] = per_variant(maml, config.steps, plan)

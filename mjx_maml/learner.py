@@ -63,7 +63,8 @@ class MetaLearner(Protocol):
 
     def state_template(self) -> Any: ...
 
-    # `adapter(state, step_scale=s)` where the learner can lengthen its steps (evaluate --inner-lr-scale)
+    # `adapter(state, step_scale=s, max_kl=c)` where the learner can lengthen or cap its steps
+    # (evaluate --inner-lr-scale, --inner-max-kl)
     def adapter(self, state: Any) -> Adapter: ...
 
 

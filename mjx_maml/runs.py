@@ -55,6 +55,7 @@ class Run:
 # an evaluation adapts such a run as it was trained.
 ADDED_SETTINGS: dict[tuple[str, str], Callable[[dict], Any]] = {
     ("maml", "inner_clip"): lambda maml: maml["clip"],  # the inner surrogate was clipped at `clip`
+    ("maml", "inner_max_kl"): lambda maml: 0.0,  # the inner step was not capped
 }
 
 

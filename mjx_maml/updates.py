@@ -7,7 +7,8 @@ full-batch optimiser steps on minus `objective` of a task's (E, T) samples, the 
 differentiable in the params, so the meta-gradient flows through it), or with `per_parameter_sgd`
 (Meta-SGD's learned step sizes); the PPO-from-scratch baseline is the same rule with Adam and PPO's
 clipped surrogate. `make_kl_update` is the same rule with each step's length chosen so the policy
-moves by a target KL.
+moves by a target KL; `make_update(..., max_kl=c)` keeps the optimiser's step but shortens one that
+would move the policy by more than KL c.
 """
 
 from __future__ import annotations
@@ -38,7 +39,40 @@ def _loss(policy: Policy, objective: Objective):
     return loss
 
 
-def make_update(policy: Policy, optimizer: optax.GradientTransformation, objective: Objective, n_steps: int) -> Update:
+def kl_length(policy: Policy, params: Any, direction: Any, obs: jax.Array, kl_target: float) -> jax.Array:
+    """The length s () at which params + s * direction moves the policy by KL(pi_params || pi_new) =
+    `kl_target` (nats, mean over `obs` (..., O)): the quadratic model's sqrt(2 target / d'Fd), with the
+    curvature d'Fd (the samples' Fisher information along d) by forward-mode differentiation, refined
+    `KL_STEP_REFINEMENTS` times on the true KL. Differentiable in `params` and `direction`."""
+
+    def kl_at(s):
+        return policy.kl(params, jax.tree.map(lambda w, d: w + s * d, params, direction), obs)
+
+    curvature = jax.grad(jax.grad(kl_at))(0.0)
+    size = jnp.sqrt(2.0 * kl_target / jnp.maximum(curvature, 1e-12))
+    for _ in range(KL_STEP_REFINEMENTS):
+        size = size * jnp.sqrt(kl_target / jnp.maximum(kl_at(size), 1e-12))
+    return size
+
+
+def capped_length(policy: Policy, params: Any, step: Any, obs: jax.Array, max_kl: float) -> jax.Array:
+    """The fraction s in (0, 1] () of `step` that moves the policy by at most KL(pi_params || pi_new) =
+    `max_kl` (nats, mean over `obs` (..., O)): 1 where the whole step stays within it, else the
+    quadratic model's sqrt(max_kl / KL(1)) refined `KL_STEP_REFINEMENTS` times on the true KL, so
+    `KL_STEP_REFINEMENTS + 1` policy evaluations in all (`kl_length`'s curvature costs several times
+    more, and the meta-gradient's Hessian-vector products pass through this). Differentiable."""
+
+    def kl_at(s):
+        return policy.kl(params, jax.tree.map(lambda w, d: w + s * d, params, step), obs)
+
+    size = jnp.minimum(1.0, jnp.sqrt(max_kl / jnp.maximum(kl_at(1.0), 1e-12)))
+    for _ in range(KL_STEP_REFINEMENTS):
+        size = jnp.minimum(1.0, size * jnp.sqrt(max_kl / jnp.maximum(kl_at(size), 1e-12)))
+    return size
+
+
+def make_update(policy: Policy, optimizer: optax.GradientTransformation, objective: Objective, n_steps: int,
+                max_kl: float = 0.0) -> Update:
     """`n_steps` full-batch steps of `optimizer` on minus `objective` of one task's samples.
 
     Args:
@@ -46,6 +80,9 @@ def make_update(policy: Policy, optimizer: optax.GradientTransformation, objecti
       optimizer: e.g. `optax.sgd(lr)` (MAML's inner step) or `optax.adam(lr)` (PPO from scratch).
       objective: the surrogate to maximise, of (new log-probs, sampling log-probs, advantages).
       n_steps: optimiser steps per update (`ppo_epochs`).
+      max_kl: if > 0, each step that would move the policy by more than this KL (nats, mean over the
+        task's samples, `capped_length`) is shortened to the length that moves it by `max_kl`; shorter
+        steps are taken as the optimiser gives them. 0: every step as given.
 
     Returns:
       `update(params, opt_state, traj, adv) -> (params, opt_state)`, differentiable in `params`.
@@ -56,6 +93,9 @@ def make_update(policy: Policy, optimizer: optax.GradientTransformation, objecti
         def step(carry, _):
             p, o = carry
             updates, o = optimizer.update(jax.grad(loss)(p, traj, adv), o, p)
+            if max_kl > 0:
+                size = capped_length(policy, p, updates, traj.obs, max_kl)
+                updates = jax.tree.map(lambda u: size * u, updates)
             return (optax.apply_updates(p, updates), o), None
 
         return jax.lax.scan(step, (params, opt_state), None, length=n_steps)[0]
@@ -80,24 +120,15 @@ def make_kl_update(policy: Policy, objective: Objective, n_steps: int, kl_target
     """`n_steps` steps along minus the objective's gradient, each as long as moves the policy by
     KL(pi_before || pi_after) = `kl_target` (nats, mean over the task's samples).
 
-    The length comes from the quadratic model of the KL along the step direction d (its curvature
-    d'Fd, the Fisher information of the samples' action distributions, computed exactly by
-    forward-mode differentiation), refined `KL_STEP_REFINEMENTS` times on the true KL. Differentiable
-    in `params` (the step length included). `opt_state` is passed through unchanged.
+    The length is `kl_length`'s along the step direction d. Differentiable in `params` (the step
+    length included). `opt_state` is passed through unchanged.
     """
     loss = _loss(policy, objective)
 
     def update(params, opt_state, traj: Trajectory, adv):
         def step(p, _):
             direction = jax.tree.map(jnp.negative, jax.grad(loss)(p, traj, adv))
-
-            def kl_at(s):
-                return policy.kl(p, jax.tree.map(lambda w, d: w + s * d, p, direction), traj.obs)
-
-            curvature = jax.grad(jax.grad(kl_at))(0.0)
-            size = jnp.sqrt(2.0 * kl_target / jnp.maximum(curvature, 1e-12))
-            for _ in range(KL_STEP_REFINEMENTS):
-                size = size * jnp.sqrt(kl_target / jnp.maximum(kl_at(size), 1e-12))
+            size = kl_length(policy, p, direction, traj.obs, kl_target)
             return jax.tree.map(lambda w, d: w + size * d, p, direction), None
 
         return jax.lax.scan(step, params, None, length=n_steps)[0], opt_state

@@ -190,15 +190,18 @@ def test_a_chunked_baseline_stops_at_its_time_budget_and_resumes_bit_for_bit(run
 
 def test_an_evaluation_saved_before_a_run_setting_existed_is_resumed(evaluated, tmp_path):
     """eval.json and PPO progress written before `maml.inner_clip` existed (runs then clipped the inner
-    surrogate at `clip`) name the settings of an evaluation of that run now, which has inner_clip = clip
-    (`runs.upgraded`); not those of a run with another inner clip."""
+    surrogate at `clip`), and before `maml.inner_max_kl` and the evaluation's `inner_max_kl`, name the
+    settings of an evaluation of that run now, which has inner_clip = clip and no caps
+    (`runs.upgraded`, `evaluate.ADDED_CONFIG`); not those of a run with another inner clip."""
     now = copy.deepcopy(evaluated[1])
     clip = now["run"]["maml"]["clip"]
     now["run"]["maml"]["inner_clip"] = clip
     old = copy.deepcopy(now)
-    del old["run"]["maml"]["inner_clip"]
+    del old["run"]["maml"]["inner_clip"], old["run"]["maml"]["inner_max_kl"], old["config"]["inner_max_kl"]
     old_view = evaluate.settings_view(old)
-    del old_view["run"]["maml"]["inner_clip"]  # the fingerprint as it was written
+    for added in (old_view["run"]["maml"], old_view["config"]):  # the fingerprint as it was written
+        del added["inner_max_kl"]
+    del old_view["run"]["maml"]["inner_clip"]
     fingerprint = json.dumps(old_view, sort_keys=True)
     assert evaluate.same_settings(fingerprint, json.dumps(evaluate.settings_view(now), sort_keys=True))
     other = copy.deepcopy(now)
@@ -224,14 +227,16 @@ def test_run_dir_without_metrics_is_evaluated(run_dir, tmp_path):
     assert report.read_metrics(bare / "metrics.jsonl") == []
 
 
-def test_inner_lr_scale_changes_the_adaptation_only(run_dir, evaluated, tmp_path):
-    """--inner-lr-scale reaches the meta-learner's updates: before adaptation (k = 0) the same
-    episodes, after it other params; eval.json records the scale."""
+@pytest.mark.parametrize("option, value", [("inner_lr_scale", 3.0), ("inner_max_kl", 1e-4)])
+def test_the_step_ablations_change_the_adaptation_only(run_dir, evaluated, tmp_path, option, value):
+    """--inner-lr-scale and --inner-max-kl reach the meta-learner's updates: before adaptation (k = 0)
+    the same episodes, after it other params; eval.json records the setting."""
     _, default = evaluated
     out = tmp_path / "scaled"
-    evaluate.main(["--run-dir", str(run_dir), "--out-dir", str(out), *EVAL_ARGS, "--no-baseline", "--inner-lr-scale", "3"])
+    evaluate.main(["--run-dir", str(run_dir), "--out-dir", str(out), *EVAL_ARGS, "--no-baseline",
+                   "--" + option.replace("_", "-"), str(value)])
     result = json.loads((out / "eval.json").read_text())
-    assert result["config"]["inner_lr_scale"] == 3.0
+    assert result["config"][option] == value
     returns = [[v["return"] for v in r["maml"]["per_variant"]] for r in (default, result)]
     np.testing.assert_allclose([r[0] for r in returns[0]], [r[0] for r in returns[1]], rtol=1e-5)
     assert not np.allclose([r[1:] for r in returns[0]], [r[1:] for r in returns[1]])
@@ -416,6 +421,7 @@ def run_main(argv, capsys) -> str:
         (["--test-horizon", "-1"], "test_horizon must be >= 0 (0: the horizon); got -1"),
         (["--ppo.lr", "0"], "ppo.lr must be > 0; got 0.0"),
         (["--inner-lr-scale", "0"], "inner_lr_scale must be > 0 (1: the run's); got 0.0"),
+        (["--inner-max-kl", "-0.5"], "inner_max_kl must be >= 0 (0: uncapped); got -0.5"),
         (["--ppo.variants", "-1"], "ppo.variants must be >= 0 (0: all); got -1"),
         (["--ppo.epochs", "0"], "ppo.epochs must be an integer >= 1; got 0"),
         (["--ppo.clip", "1.5"], "ppo.clip must be in (0, 1); got 1.5"),

@@ -208,11 +208,13 @@ def test_dice_value_away_from_theta_is_importance_weighted():
 
 @pytest.mark.parametrize(
     "changes",
-    [{"inner_step": "kl", "inner_kl_target": 0.02}, {"adapt_steps": 2}, {"normalize_obs": True}, {"outer_step": "ppo"}],
-    ids=["kl-inner-step", "two-inner-steps", "normalised-obs", "clipped-outer-surrogate"],
+    [{"inner_step": "kl", "inner_kl_target": 0.02}, {"inner_max_kl": 1e-4}, {"adapt_steps": 2}, {"normalize_obs": True},
+     {"outer_step": "ppo"}],
+    ids=["kl-inner-step", "kl-capped-inner-step", "two-inner-steps", "normalised-obs", "clipped-outer-surrogate"],
 )
 def test_meta_gradient_matches_finite_differences_for_the_inner_step_variants(changes):
-    """Second order through a KL-targeted step (its length depends on theta), through two inner steps
+    """Second order through a KL-targeted step (its length depends on theta), through SGD steps shortened
+    to a KL cap (the cap engages: `test_maml_steps`), through two inner steps
     (each on its own data), through the observation standardisation (fixed statistics), and of the
     "ppo" outer step's clipped surrogate (the others: TRPO's plain surrogate, the default)."""
     with jax.enable_x64(True):

@@ -10,6 +10,7 @@ import struct as pystruct
 import jax
 import jax.numpy as jnp
 import numpy as np
+import optax
 import pytest
 from jax.flatten_util import ravel_pytree
 
@@ -20,7 +21,7 @@ from mjx_maml.policy import GaussianMLP, Policy
 from mjx_maml.rollout import Trajectory
 from mjx_maml.train import TrainConfig, train
 from mjx_maml.trpo import conjugate_gradient, trpo_step
-from mjx_maml.updates import make_kl_update
+from mjx_maml.updates import make_kl_update, make_update
 from tests import pointmass  # noqa: F401  (registers the task set "test:pointmass")
 
 
@@ -50,11 +51,32 @@ def test_kl_targeted_inner_step_hits_its_target(target):
         objective(traj.logp, traj.logp, adv))
 
 
+def test_the_capped_sgd_step_is_shortened_to_its_kl_cap_and_only_where_it_exceeds_it():
+    """`make_update(..., max_kl)` (the inner step under `inner_max_kl`): a step whose KL exceeds the cap
+    moves the policy by the cap, along the same direction; one below it is the plain SGD step."""
+    policy, params, traj, adv = toy_task()
+    objective = lambda new, old, a: losses.inner_objective("lvc", new, old, a, 0.0)  # noqa: E731
+    sgd = optax.sgd(1.0)
+    full = jax.jit(make_update(policy, sgd, objective, 1))(params, sgd.init(params), traj, adv)[0]
+    full_kl = float(policy.kl(params, full, traj.obs))
+    for cap in (full_kl / 10, full_kl * 10):
+        capped = jax.jit(make_update(policy, sgd, objective, 1, max_kl=cap))(params, sgd.init(params), traj, adv)[0]
+        step, full_step = (ravel_pytree(p)[0] - ravel_pytree(params)[0] for p in (capped, full))
+        if cap < full_kl:
+            assert float(policy.kl(params, capped, traj.obs)) == pytest.approx(cap, rel=0.05)
+            fraction = float(jnp.linalg.norm(step) / jnp.linalg.norm(full_step))
+            assert 0.05 < fraction < 0.9
+            np.testing.assert_allclose(step, fraction * full_step, rtol=1e-4, atol=1e-7)
+        else:
+            np.testing.assert_allclose(step, full_step, rtol=1e-6, atol=1e-8)
+
+
 @pytest.mark.parametrize("context_size", [0, 3])
 def test_adapter_step_scale_scales_the_sgd_step(context_size):
     """`adapter(state, step_scale)` (evaluate's --inner-lr-scale): one SGD inner step of MAML, and of
-    CAVIA (per-parameter step sizes on the context), moves theta `step_scale` times as far; the
-    KL-sized step, which sets its own length, refuses a scale."""
+    CAVIA (per-parameter step sizes on the context), moves theta `step_scale` times as far;
+    `adapter(state, max_kl)` (--inner-max-kl) shortens it to that KL; the KL-sized step, which sets
+    its own length, refuses both."""
     import envs
     from mjx_maml.agents.maml import MAMLLearner
 
@@ -75,9 +97,22 @@ def test_adapter_step_scale_scales_the_sgd_step(context_size):
         moved.append(ravel_pytree(phi)[0] - ravel_pytree(adapter.params)[0])
     assert float(jnp.abs(moved[0]).max()) > 0
     np.testing.assert_allclose(moved[1], 2.5 * moved[0], rtol=1e-4, atol=1e-7)
+    if context_size:  # the context's step moves the policy too little for a cap to measure in float32
+        return
+    # max_kl (evaluate's --inner-max-kl) caps the same step at a KL below its own
+    adapter = learner.adapter(state)
+    logp = adapter.policy.log_prob(adapter.params, obs, action)
+    traj = Trajectory(obs, action, logp, jnp.zeros((3, 20)), jnp.zeros((3, 20)))
+    full = adapter.update(adapter.params, adapter.init_opt_state(adapter.params), traj, adv)[0]
+    cap = float(adapter.policy.kl(adapter.params, full, obs)) / 4
+    capped = learner.adapter(state, max_kl=cap)
+    phi = capped.update(capped.params, capped.init_opt_state(capped.params), traj, adv)[0]
+    assert float(capped.policy.kl(capped.params, phi, obs)) == pytest.approx(cap, rel=0.05)
     kl_learner = MAMLLearner(dataclasses.replace(config, context_size=0, inner_step="kl"), learner.env, task_set)
     with pytest.raises(ValueError, match="step_scale 2.0: the run's inner_step 'kl' sizes each step"):
         kl_learner.adapter(kl_learner.init(jax.random.PRNGKey(0)), step_scale=2.0)
+    with pytest.raises(ValueError, match="max_kl 0.1: the run's inner_step 'kl' sizes each step.*scaled or capped"):
+        kl_learner.adapter(kl_learner.init(jax.random.PRNGKey(0)), max_kl=0.1)
 
 
 def test_conjugate_gradient_solves_an_spd_system():

@@ -37,6 +37,7 @@ TINY = MAMLConfig(meta_batch_size=2, episodes_per_task=2, horizon=5, hidden_size
         ("outer_lr", -0.1, "outer_lr must be > 0; got -0.1"),
         ("clip", 0.0, "clip must be > 0"),
         ("success_bonus", -1.0, "success_bonus must be >= 0; got -1.0"),
+        ("inner_max_kl", -0.1, "inner_max_kl must be >= 0; got -0.1"),
         ("gamma", 1.5, r"gamma must be in \[0, 1\]"),
         ("gae_lambda", -0.5, r"gae_lambda must be in \[0, 1\]"),
         ("baseline", "critic", "unknown baseline 'critic'; allowed: linear, linear_std, time, value"),
@@ -46,6 +47,12 @@ TINY = MAMLConfig(meta_batch_size=2, episodes_per_task=2, horizon=5, hidden_size
 def test_maml_config_rejects(field, value, message):
     with pytest.raises(ValueError, match=message):
         dataclasses.replace(TINY, **{field: value})
+
+
+def test_the_inner_kl_cap_is_for_the_sgd_step():
+    with pytest.raises(ValueError, match=r"inner_max_kl 0\.5 caps the 'sgd' inner step; inner_step 'kl' sizes each step "
+                                         r"to inner_kl_target \(0\.01\) itself"):
+        dataclasses.replace(TINY, inner_step="kl", inner_max_kl=0.5)
 
 
 @pytest.mark.parametrize("field", ["iterations", "checkpoint_every"])
@@ -224,6 +231,7 @@ def test_a_run_saved_before_a_setting_existed_resumes_and_evaluates_as_it_was_tr
     assert (resumed.maml.inner_clip, resumed.maml.clip) == (0.2, 0.2)
     check_resumable(runs.upgraded(saved), resumed)
     assert runs.read_config(tmp_path)["maml"]["inner_clip"] == 0.2
+    assert runs.upgraded({"maml": {"clip": 0.2}})["maml"] == {"clip": 0.2, "inner_clip": 0.2, "inner_max_kl": 0.0}
     with pytest.raises(ValueError, match=r"maml\.inner_clip: saved 0\.2, now 0\.0$"):
         check_resumable(runs.upgraded(saved), parse_args(["--out-dir", str(tmp_path), "--resume", "--inner-clip", "0"]))
 

@@ -128,10 +128,13 @@ class MAMLLearner:
         statistics under `normalize_obs`, on raw observations otherwise."""
         return self.policy.with_obs_stats(obs_stats if self.config.normalize_obs else None)
 
-    def inner_update(self, policy: Policy, inner_lrs: Any, step_scale: float = 1.0) -> tuple[Update, Any]:
+    def inner_update(self, policy: Policy, inner_lrs: Any, step_scale: float = 1.0,
+                     max_kl: float | None = None) -> tuple[Update, Any]:
         """(one inner update of one task, `params -> opt_state` of it): `ppo_epochs` steps on the
         estimator's surrogate (clipped at `inner_clip`), of SGD at `inner_lr`, Meta-SGD at `inner_lrs`
-        or KL-targeted; the SGD step sizes times `step_scale` (`adapter`'s meta-test ablation)."""
+        or KL-targeted; the SGD step sizes times `step_scale`, each SGD step then shortened to KL
+        `max_kl` (None: `inner_max_kl`; 0: no cap) where it would move the policy further (both
+        `adapter`'s meta-test ablations)."""
         c = self.config
 
         def objective(new, old, adv):
@@ -143,7 +146,8 @@ class MAMLLearner:
             optimizer = per_parameter_sgd(jax.tree.map(lambda lr: lr * step_scale, inner_lrs))
         else:
             optimizer = optax.sgd(c.inner_lr * step_scale)
-        return make_update(policy, optimizer, objective, c.ppo_epochs), optimizer.init
+        cap = c.inner_max_kl if max_kl is None else max_kl
+        return make_update(policy, optimizer, objective, c.ppo_epochs, cap), optimizer.init
 
     @property
     def per_parameter_steps(self) -> bool:
@@ -421,20 +425,22 @@ class MAMLLearner:
         """A TrainState of the right structure, shapes, dtypes and shardings (to restore checkpoints into)."""
         return self.init(jax.random.PRNGKey(0))
 
-    def adapter(self, state: TrainState, step_scale: float = 1.0) -> Adapter:
+    def adapter(self, state: TrainState, step_scale: float = 1.0, max_kl: float | None = None) -> Adapter:
         """Adaptation to a new task: one fresh-data inner update per step, with the run's step sizes
-        (times `step_scale`: a meta-test ablation of the step's length) and observation statistics
-        (the policy is standardised by them for a from-scratch baseline too).
+        and KL cap (or, a meta-test ablation of the step's length, the sizes times `step_scale` and
+        each step capped at KL `max_kl`, 0: uncapped) and observation statistics (the policy is
+        standardised by them for a from-scratch baseline too).
 
         Raises:
-          ValueError: for a `step_scale` other than 1 with the KL-sized inner step, which sets its
-            length itself.
+          ValueError: for a `step_scale` other than 1 or a `max_kl` with the KL-sized inner step,
+            which sets its length itself.
         """
-        if step_scale != 1.0 and self.config.inner_step == "kl":
-            raise ValueError(f"step_scale {step_scale}: the run's inner_step 'kl' sizes each step to its KL target "
-                             f"(inner_kl_target {self.config.inner_kl_target}); only 'sgd' steps can be scaled")
+        if self.config.inner_step == "kl" and (step_scale != 1.0 or max_kl is not None):
+            asked = f"step_scale {step_scale}" if step_scale != 1.0 else f"max_kl {max_kl}"
+            raise ValueError(f"{asked}: the run's inner_step 'kl' sizes each step to its KL target (inner_kl_target "
+                             f"{self.config.inner_kl_target}); only 'sgd' steps can be scaled or capped")
         policy = self.acting_policy(state.obs_stats)
-        update, init_opt = self.inner_update(policy, state.inner_lrs, step_scale)
+        update, init_opt = self.inner_update(policy, state.inner_lrs, step_scale, max_kl)
         return Adapter(policy, state.params, init_opt, update, self.task_advantages)
 
 

@@ -54,6 +54,11 @@ class MAMLConfig:
       inner_step: "sgd" (fixed `inner_lr`) or "kl" (each step scaled so that KL(pi_before || pi_after)
         on the task's samples equals `inner_kl_target`).
       inner_kl_target: the KL (nats, mean over samples) of one "kl" inner step.
+      inner_max_kl: "sgd": a cap on the KL(pi_before || pi_after) of each of an update's `ppo_epochs`
+        steps (nats, mean over the task's samples): a step that would move the policy further is
+        shortened to this KL, per task and step, in training and at meta-test (0: no cap). Unclipped,
+        the meta-learned policy drifts to where one step at `inner_lr` moves it far (PAPER at 95
+        iterations: KL 1.3 on average, 6.6 at the worst task) and overshoots (benchmarks/RESULTS.md §10).
       learn_inner_lr: meta-learn per-parameter inner step sizes (Meta-SGD; ProMP's trainable step
         size), updated by the outer step with theta.
       estimator: inner-loss estimator, one of lvc, naive, dice (see `losses`).
@@ -113,6 +118,7 @@ class MAMLConfig:
     inner_lr: float = 0.1
     inner_step: InnerStep = "sgd"
     inner_kl_target: float = 0.01
+    inner_max_kl: float = 0.0
     learn_inner_lr: bool = False
     estimator: Estimator = "lvc"
     first_order: bool = False
@@ -148,7 +154,7 @@ class MAMLConfig:
         for name in ("inner_lr", "outer_lr", "clip", "output_init_scale", "inner_kl_target", "outer_max_kl", "baseline_ridge"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0; got {getattr(self, name)!r}")
-        for name in ("inner_clip", "outer_kl_stop", "cg_damping", "success_bonus"):
+        for name in ("inner_clip", "inner_max_kl", "outer_kl_stop", "cg_damping", "success_bonus"):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"{name} must be >= 0; got {getattr(self, name)!r}")
         if not 0.0 < self.line_search_ratio < 1.0:
@@ -162,6 +168,9 @@ class MAMLConfig:
                 raise ValueError(f"unknown {name} {getattr(self, name)!r}; allowed: {', '.join(allowed)}")
         if self.baseline_holdout and self.episodes_per_task < 2:
             raise ValueError(f"baseline_holdout needs episodes_per_task >= 2 (fits on the other episodes); got {self.episodes_per_task}")
+        if self.inner_step == "kl" and self.inner_max_kl:
+            raise ValueError(f"inner_max_kl {self.inner_max_kl} caps the 'sgd' inner step; inner_step 'kl' sizes each "
+                             f"step to inner_kl_target ({self.inner_kl_target}) itself")
         if self.inner_step == "kl" and self.learn_inner_lr:
             raise ValueError("inner_step 'kl' sets the step size itself; it cannot be combined with learn_inner_lr")
         if self.context_size and (self.inner_step != "sgd" or self.learn_inner_lr):
@@ -192,8 +201,8 @@ class MAMLConfig:
 PAPER_SETTINGS = dict(
     hidden_sizes=(100, 100), init_log_std=0.0, output_init_scale=1.0, normalize_obs=False, adapt_steps=1,
     ppo_epochs=3, inner_lr=0.01, inner_step="sgd", learn_inner_lr=False, estimator="lvc", first_order=False,
-    inner_clip=0.1, clip=0.1, outer_step="ppo", outer_lr=0.01, outer_epochs=1, outer_kl_stop=0.0, baseline="linear",
-    baseline_holdout=False, success_bonus=0.0,
+    inner_max_kl=0.0, inner_clip=0.1, clip=0.1, outer_step="ppo", outer_lr=0.01, outer_epochs=1, outer_kl_stop=0.0,
+    baseline="linear", baseline_holdout=False, success_bonus=0.0,
 )
 _P, _H = PAPER_SETTINGS, PAPER_SETTINGS["hidden_sizes"]
 # Named algorithm settings for `train --preset NAME`: (one-line description, MAMLConfig fields).
