@@ -39,36 +39,36 @@ def _loss(policy: Policy, objective: Objective):
     return loss
 
 
+def _kl_along(policy: Policy, params: Any, direction: Any, obs: jax.Array) -> Callable[[jax.Array], jax.Array]:
+    """s -> KL(pi_params || pi_{params + s * direction}), the mean over `obs` (..., O)."""
+    return lambda s: policy.kl(params, jax.tree.map(lambda w, d: w + s * d, params, direction), obs)
+
+
+def _refined(kl_at: Callable[[jax.Array], jax.Array], size: jax.Array, kl_target: float, most: float = jnp.inf):
+    """`size` rescaled `KL_STEP_REFINEMENTS` times by sqrt(target / kl_at(size)), kept <= `most`."""
+    for _ in range(KL_STEP_REFINEMENTS):
+        size = jnp.minimum(most, size * jnp.sqrt(kl_target / jnp.maximum(kl_at(size), 1e-12)))
+    return size
+
+
 def kl_length(policy: Policy, params: Any, direction: Any, obs: jax.Array, kl_target: float) -> jax.Array:
     """The length s () at which params + s * direction moves the policy by KL(pi_params || pi_new) =
     `kl_target` (nats, mean over `obs` (..., O)): the quadratic model's sqrt(2 target / d'Fd), with the
     curvature d'Fd (the samples' Fisher information along d) by forward-mode differentiation, refined
     `KL_STEP_REFINEMENTS` times on the true KL. Differentiable in `params` and `direction`."""
-
-    def kl_at(s):
-        return policy.kl(params, jax.tree.map(lambda w, d: w + s * d, params, direction), obs)
-
+    kl_at = _kl_along(policy, params, direction, obs)
     curvature = jax.grad(jax.grad(kl_at))(0.0)
-    size = jnp.sqrt(2.0 * kl_target / jnp.maximum(curvature, 1e-12))
-    for _ in range(KL_STEP_REFINEMENTS):
-        size = size * jnp.sqrt(kl_target / jnp.maximum(kl_at(size), 1e-12))
-    return size
+    return _refined(kl_at, jnp.sqrt(2.0 * kl_target / jnp.maximum(curvature, 1e-12)), kl_target)
 
 
 def capped_length(policy: Policy, params: Any, step: Any, obs: jax.Array, max_kl: float) -> jax.Array:
     """The fraction s in (0, 1] () of `step` that moves the policy by at most KL(pi_params || pi_new) =
     `max_kl` (nats, mean over `obs` (..., O)): 1 where the whole step stays within it, else the
-    quadratic model's sqrt(max_kl / KL(1)) refined `KL_STEP_REFINEMENTS` times on the true KL, so
-    `KL_STEP_REFINEMENTS + 1` policy evaluations in all (`kl_length`'s curvature costs several times
-    more, and the meta-gradient's Hessian-vector products pass through this). Differentiable."""
-
-    def kl_at(s):
-        return policy.kl(params, jax.tree.map(lambda w, d: w + s * d, params, step), obs)
-
-    size = jnp.minimum(1.0, jnp.sqrt(max_kl / jnp.maximum(kl_at(1.0), 1e-12)))
-    for _ in range(KL_STEP_REFINEMENTS):
-        size = jnp.minimum(1.0, size * jnp.sqrt(max_kl / jnp.maximum(kl_at(size), 1e-12)))
-    return size
+    quadratic model's sqrt(max_kl / KL(1)) refined `KL_STEP_REFINEMENTS` times on the true KL:
+    `KL_STEP_REFINEMENTS + 1` policy evaluations, cheaper than `kl_length`'s curvature (the
+    meta-gradient's Hessian-vector products pass through this; benchmarks/RESULTS.md §11). Differentiable."""
+    kl_at = _kl_along(policy, params, step, obs)
+    return _refined(kl_at, jnp.minimum(1.0, jnp.sqrt(max_kl / jnp.maximum(kl_at(1.0), 1e-12))), max_kl, most=1.0)
 
 
 def make_update(policy: Policy, optimizer: optax.GradientTransformation, objective: Objective, n_steps: int,
