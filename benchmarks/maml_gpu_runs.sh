@@ -19,7 +19,8 @@
 # The first six ran on 2026-12-23 (§11, tenth session); the ML1W pair ran on the CPU in the eleventh
 # (§11: 66 / 84 / 82 % after one step on 3 seeds, no better than ML1's 50 goals) and is kept to repeat it under warp.
 # SET=table2 (GitHub issue 18 items 2-3, RESULTS.md §10; needs warp-lang staged) runs PAPER and ML10 at the
-# paper's scale instead, side by side, in runs/gpu-table2 (packed into $OUT/runs-gpu-table2.tgz): TASKS_PER_FAMILY
+# paper's scale instead, one after another (JOBS=1 unless set), in runs/gpu-table2 (packed into
+# $OUT/runs-gpu-table2.tgz): TASKS_PER_FAMILY
 # (default 10: 100 tasks in all, 1 M env steps per iteration in ~10 s on an H200, as 20 tasks take on an H100;
 # the sixteenth to twentieth sessions' runs used 2) tasks per family x 10 episodes x 500 steps per phase,
 # the default settings, `--impl warp --mixed-step union`,
@@ -39,7 +40,8 @@
 # runs/gpu-table2/paper/eval-ppo; call it until that eval.json says "complete": true. It is SET=table2's
 # ONLY=paper/eval-ppo (its --run-dir= keeps ONLY=paper to the training run). `SET=table2 ONLY="paper/eval-ppo
 # paper-unclipped"` runs it beside a training run, but on one GPU the two take turns (RESULTS.md §10, twenty-fifth
-# session: 326 s a PPO chunk instead of 124-134, 20 s a training iteration instead of 10.3): run them one at a time.
+# session: 326 s a PPO chunk instead of 124-134, 20 s a training iteration instead of 10.3), so SET=table2 runs the
+# chosen runs one after another unless JOBS is set.
 # runs/ is git-ignored: to resume in a later session, commit the handed-back $OUT/runs-gpu-table2.tgz as
 # benchmarks/results/gpu_table2_run/runs-gpu-table2.tgz (RESULTS.md §10): a call that finds no runs/gpu-table2
 # (a fresh machine or checkout) unpacks it first and resumes from its checkpoints.
@@ -98,7 +100,9 @@ if [ "$root" = gpu-table2 ] && [ ! -d "runs/$root" ] && [ -f "$landed" ]; then
   mkdir -p runs && tar -xzf "$landed" -C runs && echo "resuming runs/$root from $landed"
 fi
 mkdir -p "runs/$root"
-JOBS=${JOBS:-${#runs[@]}} BUDGET_S=${BUDGET_S:-540} bash benchmarks/gpu_session.sh "${runs[@]}"
+# the reach sets' small runs share the GPU well; the table2 runs each keep it busy, so they go one after another
+[ "$root" = gpu-table2 ] && jobs_default=1 || jobs_default=${#runs[@]}
+JOBS=${JOBS:-$jobs_default} BUDGET_S=${BUDGET_S:-540} bash benchmarks/gpu_session.sh "${runs[@]}"
 status=$?
 [ -n "${OUT:-}" ] && tar -czf "$OUT/runs-$root.tgz" -C runs "$root"
 exit $status
